@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.25)
+project(keystone VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Scripts rely on the command being at build/bin/keystone.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(KEYSTONE_WERROR "Treat compiler warnings as errors" OFF)
+option(KEYSTONE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(KEYSTONE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(KEYSTONE_BUILD_BENCH "Build the Google Benchmark programs (needs OpenCV for the peers)" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+if(KEYSTONE_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(KEYSTONE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# The library: every stage family in src/<family>/, tests beside the code as *_test.cpp.
+file(GLOB_RECURSE KEYSTONE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+list(FILTER KEYSTONE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+add_library(keystone_lib STATIC ${KEYSTONE_SOURCES})
+set_target_properties(keystone_lib PROPERTIES OUTPUT_NAME keystone)
+target_include_directories(keystone_lib PUBLIC include PRIVATE src)
+target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG)
+
+file(GLOB KEYSTONE_APP_SOURCES CONFIGURE_DEPENDS apps/keystone/*.cpp)
+add_executable(keystone ${KEYSTONE_APP_SOURCES})
+target_link_libraries(keystone PRIVATE keystone_lib CLI11::CLI11)
+
+if(KEYSTONE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB_RECURSE KEYSTONE_TEST_SOURCES CONFIGURE_DEPENDS src/*_test.cpp tests/*.cpp)
+  add_executable(keystone_tests ${KEYSTONE_TEST_SOURCES})
+  target_include_directories(keystone_tests PRIVATE src tests)
+  target_link_libraries(keystone_tests PRIVATE keystone_lib GTest::gtest GTest::gtest_main)
+  target_compile_definitions(keystone_tests PRIVATE
+    KEYSTONE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    KEYSTONE_BINARY="$<TARGET_FILE:keystone>")
+  add_dependencies(keystone_tests keystone)
+  include(GoogleTest)
+  gtest_discover_tests(keystone_tests DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "KEYSTONE_DATA=${CMAKE_SOURCE_DIR}/../shared/data")
+endif()
+
+if(KEYSTONE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+  file(GLOB KEYSTONE_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  add_executable(keystone_bench ${KEYSTONE_BENCH_SOURCES})
+  target_link_libraries(keystone_bench PRIVATE keystone_lib benchmark::benchmark ${OpenCV_LIBS})
+  target_include_directories(keystone_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()

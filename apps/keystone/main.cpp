@@ -1,0 +1,35 @@
+#include <iostream>
+
+#include "commands.hpp"
+#include "keystone/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Keystone: stereo perception for small mobile robots"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "keystone 0.1.0");
+  keystone::cli::add_regions_command(app);
+  keystone::cli::add_demo_command(app);
+  keystone::cli::add_eval_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "keystone: " << e.what() << " (see keystone --help)\n";
+    return 2;
+  } catch (const keystone::InputError& e) {
+    std::cerr << "keystone: " << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "keystone: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "keystone: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,26 @@
+// Accuracy against ground truth.
+#pragma once
+
+#include <vector>
+
+#include "keystone/image.hpp"
+#include "keystone/regions.hpp"
+
+namespace keystone {
+
+// The median of the known ground-truth disparities at pixel centres inside a
+// convex hull, or +inf when none is known there.
+double median_disparity_in_hull(const std::vector<Point2>& hull, ImageView<const GrayF> ground_truth);
+
+struct RegionMatchAccuracy {
+  int matches = 0;    // matches reported for the best segmentation
+  int evaluated = 0;  // of those, matches whose left hull holds known ground truth
+  int correct = 0;    // evaluated matches within the tolerance of the hull's median disparity
+  double fraction() const { return evaluated > 0 ? static_cast<double>(correct) / evaluated : 0.0; }
+};
+
+// A match is correct when |disparity - median ground truth in its left hull| <= tolerance.
+RegionMatchAccuracy evaluate_region_matches(const RegionStereoResult& result, ImageView<const GrayF> ground_truth,
+                                            double tolerance = 2.0);
+
+}  // namespace keystone

@@ -1,0 +1,82 @@
+// Stages 1-3 of the region pipeline: colour correction, blur, edge detection.
+#pragma once
+
+#include <array>
+
+#include "keystone/image.hpp"
+
+namespace keystone {
+
+// ---- Stage 1: colour correction -------------------------------------------------
+//
+// Cheap webcams differ in gain and white balance, so a region's colour in the right
+// image is not its colour in the left. Per channel we fit left = gain * right + offset.
+// The two views see almost the same scene, so their intensity distributions agree
+// even though their pixels do not correspond; the fit is a least-squares line through
+// matching quantiles of the two histograms, which ignores the disparity entirely and
+// is robust to occlusions. Quantiles at a clipped level (0 or 255 in either image)
+// are left out, since saturation hides the true response.
+struct ColorCorrectionParams {
+  // Quantiles used for the fit, evenly spaced in [low_quantile, high_quantile].
+  int quantile_count = 19;
+  double low_quantile = 0.05;
+  double high_quantile = 0.95;
+  // Gains outside [1/max_gain, max_gain] mean the two images do not show the same
+  // scene; the fit is clamped to this range.
+  double max_gain = 4.0;
+
+  void validate() const;
+};
+
+struct ChannelMap {
+  double gain = 1.0;
+  double offset = 0.0;
+  friend bool operator==(const ChannelMap&, const ChannelMap&) = default;
+};
+
+// The map taking right-camera colours to left-camera colours, channels r, g, b.
+struct ColorCorrection {
+  std::array<ChannelMap, 3> channels{};
+};
+
+ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<const Rgb8> right,
+                                          const ColorCorrectionParams& params = {});
+Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorrection& correction);
+
+// ---- Stage 2: blur --------------------------------------------------------------
+//
+// Repeated separable box filters (running sums, cost independent of the radius);
+// three passes approximate a Gaussian of sigma = radius * 0.8 or so. Borders
+// replicate the edge pixel.
+struct BlurParams {
+  int radius = 1;  // box half-width in pixels; 0 disables the stage
+  int passes = 2;  // 1 = box, 2 = triangle, 3 ~ Gaussian
+
+  void validate() const;
+};
+
+Image<Rgb8> box_blur(ImageView<const Rgb8> image, const BlurParams& params = {});
+Image<Gray8> box_blur(ImageView<const Gray8> image, const BlurParams& params = {});
+
+// ---- Stage 3: edges ---------------------------------------------------------------
+//
+// Sobel gradient per colour channel; a pixel's strength is the largest channel
+// magnitude (|gx| + |gy|, so an ideal step of height h gives 4h). Pixels at or above
+// the threshold are barriers that region growing does not cross. Non-maximum
+// suppression thins the barriers to one pixel across the gradient, which lets
+// regions reach closer to their true boundary.
+struct EdgeParams {
+  int threshold = 96;       // on the |gx| + |gy| scale: a clean step of 24 levels
+  bool non_maximum_suppression = false;
+
+  void validate() const;
+};
+
+struct EdgeMap {
+  Image<std::uint16_t> strength;  // |gx| + |gy|, the largest over channels
+  Image<Gray8> barrier;           // 255 where region growing must stop, else 0
+};
+
+EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params = {});
+
+}  // namespace keystone

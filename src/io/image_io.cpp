@@ -1,0 +1,137 @@
+#include <cmath>
+#include <limits>
+
+#include "io/codecs.hpp"
+#include "keystone/error.hpp"
+#include "keystone/io.hpp"
+
+namespace keystone {
+
+namespace fs = std::filesystem;
+
+namespace detail {
+
+void check_dimensions(std::uint64_t width, std::uint64_t height, const std::string& name) {
+  if (width == 0 || height == 0) throw InputError(name + ": image is empty (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+  if (width > (1u << 20) || height > (1u << 20) || width * height > static_cast<std::uint64_t>(kMaxImagePixels)) {
+    throw InputError(name + ": image too large (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+  }
+}
+
+}  // namespace detail
+
+AnyImage decode_image(std::span<const std::uint8_t> bytes, const std::string& name) {
+  if (bytes.empty()) throw InputError(name + ": file is empty");
+  if (detail::is_png(bytes)) return detail::decode_png(bytes, name);
+  if (detail::is_jpeg(bytes)) return detail::decode_jpeg(bytes, name);
+  if (detail::is_pnm(bytes)) return detail::decode_pnm(bytes, name);
+  if (detail::is_pfm(bytes)) return detail::decode_pfm(bytes, name);
+  throw InputError(name + ": unsupported image format (expected PNG, JPEG, PNM or PFM)");
+}
+
+AnyImage read_image(const fs::path& path) { return decode_image(read_file(path), path.string()); }
+
+Image<Rgb8> read_rgb8(const fs::path& path) {
+  AnyImage any = read_image(path);
+  if (auto* rgb = std::get_if<Image<Rgb8>>(&any)) return std::move(*rgb);
+  if (auto* gray = std::get_if<Image<Gray8>>(&any)) return to_rgb(gray->view());
+  if (auto* wide = std::get_if<Image<Gray16>>(&any)) {
+    Image<Rgb8> out(wide->width(), wide->height());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      const auto v = static_cast<std::uint8_t>(wide->data()[i] >> 8);
+      out.data()[i] = {v, v, v};
+    }
+    return out;
+  }
+  throw InputError(path.string() + ": a float image (PFM) cannot be used as a photograph");
+}
+
+Image<Gray8> read_gray8(const fs::path& path) {
+  AnyImage any = read_image(path);
+  if (auto* gray = std::get_if<Image<Gray8>>(&any)) return std::move(*gray);
+  if (auto* rgb = std::get_if<Image<Rgb8>>(&any)) return to_gray(rgb->view());
+  if (auto* wide = std::get_if<Image<Gray16>>(&any)) {
+    Image<Gray8> out(wide->width(), wide->height());
+    for (std::size_t i = 0; i < out.size(); ++i) out.data()[i] = static_cast<std::uint8_t>(wide->data()[i] >> 8);
+    return out;
+  }
+  throw InputError(path.string() + ": a float image (PFM) cannot be used as a photograph");
+}
+
+namespace {
+template <typename T>
+void require_not_empty(ImageView<const T> image, const fs::path& path) {
+  require(!image.empty(), path.string() + ": refusing to write an empty image");
+}
+}  // namespace
+
+void write_png(const fs::path& path, ImageView<const Gray8> image) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_png(image));
+}
+void write_png(const fs::path& path, ImageView<const Rgb8> image) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_png(image));
+}
+void write_png(const fs::path& path, ImageView<const Gray16> image) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_png(image));
+}
+void write_jpeg(const fs::path& path, ImageView<const Rgb8> image, int quality) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_jpeg(image, quality));
+}
+void write_jpeg(const fs::path& path, ImageView<const Gray8> image, int quality) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_jpeg(image, quality));
+}
+void write_pnm(const fs::path& path, ImageView<const Gray8> image) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_pnm(image));
+}
+void write_pnm(const fs::path& path, ImageView<const Rgb8> image) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_pnm(image));
+}
+void write_pnm(const fs::path& path, ImageView<const Gray16> image) {
+  require_not_empty(image, path);
+  write_file_atomically(path, detail::encode_pnm(image));
+}
+
+Image<GrayF> read_pfm(const fs::path& path) {
+  const auto bytes = read_file(path);
+  require(detail::is_pfm(bytes), path.string() + ": not a PFM file");
+  return detail::decode_pfm(bytes, path.string());
+}
+
+void write_pfm(const fs::path& path, ImageView<const GrayF> disparity) {
+  require_not_empty(disparity, path);
+  write_file_atomically(path, detail::encode_pfm(disparity));
+}
+
+Image<GrayF> read_kitti_disparity(const fs::path& path) {
+  AnyImage any = read_image(path);
+  const auto* raw = std::get_if<Image<Gray16>>(&any);
+  require(raw != nullptr, path.string() + ": a KITTI disparity map must be a 16-bit gray PNG");
+  Image<GrayF> disparity(raw->width(), raw->height());
+  for (std::size_t i = 0; i < disparity.size(); ++i) {
+    const Gray16 v = raw->data()[i];
+    disparity.data()[i] = v == 0 ? std::numeric_limits<float>::infinity() : static_cast<float>(v) / 256.0f;
+  }
+  return disparity;
+}
+
+void write_kitti_disparity(const fs::path& path, ImageView<const GrayF> disparity) {
+  require_not_empty(disparity, path);
+  Image<Gray16> raw(disparity.width(), disparity.height());
+  for (int y = 0; y < disparity.height(); ++y) {
+    for (int x = 0; x < disparity.width(); ++x) {
+      const float d = disparity(x, y);
+      const double scaled = std::isfinite(d) ? std::round(static_cast<double>(d) * 256.0) : 0.0;
+      raw(x, y) = (scaled >= 1.0 && scaled <= 65535.0) ? static_cast<Gray16>(scaled) : Gray16{0};
+    }
+  }
+  write_png(path, raw.view());
+}
+
+}  // namespace keystone

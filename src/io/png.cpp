@@ -1,0 +1,78 @@
+// PNG through libpng's simplified API, which reports errors as messages instead of
+// longjmp-ing through C++ frames.
+#include <png.h>
+
+#include <cstring>
+
+#include "io/codecs.hpp"
+#include "keystone/error.hpp"
+
+namespace keystone::detail {
+
+namespace {
+
+struct PngImage {
+  png_image image{};
+  PngImage() {
+    image.version = PNG_IMAGE_VERSION;
+  }
+  ~PngImage() { png_image_free(&image); }
+  PngImage(const PngImage&) = delete;
+  PngImage& operator=(const PngImage&) = delete;
+};
+
+template <typename T>
+T finish_read(PngImage& png, std::uint32_t format, const std::string& name) {
+  png.image.format = format;
+  T out(static_cast<int>(png.image.width), static_cast<int>(png.image.height));
+  if (png_image_finish_read(&png.image, nullptr, out.data(), 0, nullptr) == 0) {
+    throw InputError(name + ": corrupt PNG: " + png.image.message);
+  }
+  return out;
+}
+
+template <typename T>
+std::vector<std::uint8_t> encode(ImageView<const T> view, std::uint32_t format) {
+  PngImage png;
+  png.image.width = static_cast<png_uint_32>(view.width());
+  png.image.height = static_cast<png_uint_32>(view.height());
+  png.image.format = format;
+  const auto row_stride = static_cast<png_int_32>(view.stride() * (std::is_same_v<T, Rgb8> ? 3 : 1));
+  png_alloc_size_t size = 0;
+  if (png_image_write_to_memory(&png.image, nullptr, &size, 0, view.data(), row_stride, nullptr) == 0) {
+    throw InputError(std::string("PNG encoding failed: ") + png.image.message);
+  }
+  std::vector<std::uint8_t> bytes(size);
+  if (png_image_write_to_memory(&png.image, bytes.data(), &size, 0, view.data(), row_stride, nullptr) == 0) {
+    throw InputError(std::string("PNG encoding failed: ") + png.image.message);
+  }
+  bytes.resize(size);
+  return bytes;
+}
+
+}  // namespace
+
+bool is_png(std::span<const std::uint8_t> bytes) {
+  static constexpr std::uint8_t kMagic[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  return bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) == 0;
+}
+
+AnyImage decode_png(std::span<const std::uint8_t> bytes, const std::string& name) {
+  PngImage png;
+  if (png_image_begin_read_from_memory(&png.image, bytes.data(), bytes.size()) == 0) {
+    throw InputError(name + ": corrupt PNG: " + png.image.message);
+  }
+  check_dimensions(png.image.width, png.image.height, name);
+  const bool colour = (png.image.format & PNG_FORMAT_FLAG_COLOR) != 0;
+  const bool wide = (png.image.format & PNG_FORMAT_FLAG_LINEAR) != 0;
+  if (wide && !colour) return finish_read<Image<Gray16>>(png, PNG_FORMAT_LINEAR_Y, name);
+  // Palette images keep their palette's values: gray palettes become gray levels.
+  if (colour) return finish_read<Image<Rgb8>>(png, PNG_FORMAT_RGB, name);
+  return finish_read<Image<Gray8>>(png, PNG_FORMAT_GRAY, name);
+}
+
+std::vector<std::uint8_t> encode_png(ImageView<const Gray8> image) { return encode(image, PNG_FORMAT_GRAY); }
+std::vector<std::uint8_t> encode_png(ImageView<const Rgb8> image) { return encode(image, PNG_FORMAT_RGB); }
+std::vector<std::uint8_t> encode_png(ImageView<const Gray16> image) { return encode(image, PNG_FORMAT_LINEAR_Y); }
+
+}  // namespace keystone::detail

@@ -1,0 +1,100 @@
+#include <algorithm>
+#include <cmath>
+
+#include "keystone/error.hpp"
+#include "keystone/preprocess.hpp"
+
+namespace keystone {
+
+void ColorCorrectionParams::validate() const {
+  require(quantile_count >= 2, "colour correction: quantile_count must be at least 2");
+  require(low_quantile >= 0.0 && low_quantile < high_quantile && high_quantile <= 1.0,
+          "colour correction: need 0 <= low_quantile < high_quantile <= 1");
+  require(max_gain >= 1.0, "colour correction: max_gain must be at least 1");
+}
+
+namespace {
+
+using Histogram = std::array<std::array<std::uint32_t, 256>, 3>;
+
+Histogram histograms(ImageView<const Rgb8> image) {
+  Histogram h{};
+  for (int y = 0; y < image.height(); ++y) {
+    const Rgb8* row = image.row(y);
+    for (int x = 0; x < image.width(); ++x) {
+      ++h[0][row[x].r];
+      ++h[1][row[x].g];
+      ++h[2][row[x].b];
+    }
+  }
+  return h;
+}
+
+// The level below which the fraction q of the samples lies, interpolated inside bins.
+double quantile(const std::array<std::uint32_t, 256>& hist, double total, double q) {
+  const double target = q * total;
+  double below = 0;
+  for (int v = 0; v < 256; ++v) {
+    const double next = below + hist[static_cast<std::size_t>(v)];
+    if (next >= target && hist[static_cast<std::size_t>(v)] > 0) {
+      return v + (target - below) / hist[static_cast<std::size_t>(v)] - 0.5;
+    }
+    below = next;
+  }
+  return 255.0;
+}
+
+}  // namespace
+
+ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<const Rgb8> right,
+                                          const ColorCorrectionParams& params) {
+  params.validate();
+  require(!left.empty() && !right.empty(), "colour correction: empty image");
+  const Histogram hl = histograms(left);
+  const Histogram hr = histograms(right);
+  const double nl = static_cast<double>(left.width()) * left.height();
+  const double nr = static_cast<double>(right.width()) * right.height();
+  ColorCorrection result;
+  for (std::size_t c = 0; c < 3; ++c) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int n = 0;
+    for (int i = 0; i < params.quantile_count; ++i) {
+      const double q = params.low_quantile +
+                       (params.high_quantile - params.low_quantile) * i / (params.quantile_count - 1);
+      const double xr = quantile(hr[c], nr, q);
+      const double yl = quantile(hl[c], nl, q);
+      if (xr < 0.5 || xr > 254.5 || yl < 0.5 || yl > 254.5) continue;  // clipped
+      sx += xr, sy += yl, sxx += xr * xr, sxy += xr * yl;
+      ++n;
+    }
+    ChannelMap map;
+    const double var = n * sxx - sx * sx;
+    if (n >= 2 && var > 1e-9) {
+      map.gain = std::clamp((n * sxy - sx * sy) / var, 1.0 / params.max_gain, params.max_gain);
+      map.offset = (sy - map.gain * sx) / n;
+    } else if (n >= 1) {
+      map.offset = (sy - sx) / n;  // a flat channel: only the offset is observable
+    }
+    result.channels[c] = map;
+  }
+  return result;
+}
+
+Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorrection& correction) {
+  std::array<std::array<std::uint8_t, 256>, 3> lut{};
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (int v = 0; v < 256; ++v) {
+      const double mapped = correction.channels[c].gain * v + correction.channels[c].offset;
+      lut[c][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(std::clamp(std::lround(mapped), 0L, 255L));
+    }
+  }
+  Image<Rgb8> out(image.width(), image.height());
+  for (int y = 0; y < image.height(); ++y) {
+    const Rgb8* src = image.row(y);
+    Rgb8* dst = out.row(y);
+    for (int x = 0; x < image.width(); ++x) dst[x] = {lut[0][src[x].r], lut[1][src[x].g], lut[2][src[x].b]};
+  }
+  return out;
+}
+
+}  // namespace keystone

@@ -1,0 +1,154 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "keystone/error.hpp"
+#include "keystone/regions.hpp"
+
+namespace keystone {
+
+void MatchConstraints::validate() const {
+  require(!(min_disparity > max_disparity), "matching: min_disparity must not exceed max_disparity");
+  require(max_abs_dy >= 0, "matching: max_abs_dy must be non-negative");
+  require(max_score_ratio > 0 && max_score_ratio <= 1, "matching: max_score_ratio must be in (0, 1]");
+  require(max_color_distance >= 0, "matching: max_color_distance must be non-negative");
+  require(max_area_ratio >= 1, "matching: max_area_ratio must be at least 1");
+}
+
+namespace {
+
+bool touches_border(const Region& r, int width, int height) {
+  return r.bounds.x == 0 || r.bounds.y == 0 || r.bounds.x + r.bounds.width == width ||
+         r.bounds.y + r.bounds.height == height;
+}
+
+// The geometric and photometric tests that decide whether a pair may be compared.
+bool compatible(const Region& l, const Region& r, const MatchConstraints& c) {
+  const double d = l.centroid.x - r.centroid.x;
+  if (d < c.min_disparity || d > c.max_disparity) return false;
+  if (std::abs(l.centroid.y - r.centroid.y) > c.max_abs_dy) return false;
+  if (std::max(l.area, r.area) > c.max_area_ratio * std::min(l.area, r.area)) return false;
+  for (std::size_t ch = 0; ch < 3; ++ch) {
+    if (std::abs(l.mean_color[ch] - r.mean_color[ch]) > c.max_color_distance) return false;
+  }
+  return true;
+}
+
+double signature_ssd(const Signature& a, const Signature& b) {
+  float sum = 0;
+  for (int k = 0; k < kSignatureSize; ++k) {
+    const float d = a[static_cast<std::size_t>(k)] - b[static_cast<std::size_t>(k)];
+    sum += d * d;
+  }
+  return sum;
+}
+
+// The pixel baseline: the left region's pixels, moved so that the centroids
+// coincide, are looked up in the right label image; score = pixels in one region
+// but not the other.
+class PixelScorer {
+ public:
+  PixelScorer(const Segmentation& left, const Segmentation& right) : right_(right) {
+    pixels_.resize(left.regions.size());
+    for (std::size_t i = 0; i < left.regions.size(); ++i) {
+      for (const RowExtent& row : left.regions[i].rows) {
+        const std::int32_t* line = left.labels.row(row.y);
+        for (int x = row.x0; x <= row.x1; ++x) {
+          if (line[x] == static_cast<std::int32_t>(i)) pixels_[i].push_back({x, row.y});
+        }
+      }
+    }
+  }
+
+  double score(const Segmentation& left, int li, int ri) const {
+    const Region& l = left.regions[static_cast<std::size_t>(li)];
+    const Region& r = right_.regions[static_cast<std::size_t>(ri)];
+    const int sx = static_cast<int>(std::lround(r.centroid.x - l.centroid.x));
+    const int sy = static_cast<int>(std::lround(r.centroid.y - l.centroid.y));
+    int overlap = 0;
+    for (const auto& p : pixels_[static_cast<std::size_t>(li)]) {
+      const int x = p.x + sx, y = p.y + sy;
+      if (right_.labels.contains(x, y) && right_.labels(x, y) == ri) ++overlap;
+    }
+    return static_cast<double>(l.area + r.area - 2 * overlap);
+  }
+
+ private:
+  struct Px {
+    int x, y;
+  };
+  const Segmentation& right_;
+  std::vector<std::vector<Px>> pixels_;
+};
+
+struct Best {
+  int index = -1;
+  double score = std::numeric_limits<double>::infinity();
+  double second = std::numeric_limits<double>::infinity();
+  void offer(int i, double s) {
+    if (s < score) {
+      second = score, score = s, index = i;
+    } else if (s < second) {
+      second = s;
+    }
+  }
+};
+
+}  // namespace
+
+std::vector<RegionMatch> match_regions(const Segmentation& left, const Segmentation& right, RegionMatcher matcher,
+                                       const MatchConstraints& constraints) {
+  constraints.validate();
+  const int w = left.labels.width(), h = left.labels.height();
+  auto usable = [&](const Region& r) { return !constraints.skip_border_regions || !touches_border(r, w, h); };
+  const std::size_t nl = left.regions.size(), nr = right.regions.size();
+
+  std::optional<PixelScorer> pixels;
+  if (matcher == RegionMatcher::pixels) pixels.emplace(left, right);
+  auto score = [&](std::size_t li, std::size_t ri) {
+    if (matcher == RegionMatcher::pixels) return pixels->score(left, static_cast<int>(li), static_cast<int>(ri));
+    return signature_ssd(left.regions[li].signature, right.regions[ri].signature);
+  };
+
+  // Every admissible pair is scored once; the best per left region and, for the
+  // mutual check, the best per right region are kept.
+  std::vector<Best> best_right(nl), best_left(nr);
+  std::vector<char> right_usable(nr);
+  for (std::size_t ri = 0; ri < nr; ++ri) right_usable[ri] = usable(right.regions[ri]);
+  for (std::size_t li = 0; li < nl; ++li) {
+    const Region& l = left.regions[li];
+    if (!usable(l)) continue;
+    for (std::size_t ri = 0; ri < nr; ++ri) {
+      if (!right_usable[ri] || !compatible(l, right.regions[ri], constraints)) continue;
+      const double s = score(li, ri);
+      best_right[li].offer(static_cast<int>(ri), s);
+      best_left[ri].offer(static_cast<int>(li), s);
+    }
+  }
+
+  std::vector<RegionMatch> matches;
+  for (std::size_t li = 0; li < nl; ++li) {
+    const Best& b = best_right[li];
+    if (b.index < 0) continue;
+    if (constraints.left_right_check && best_left[static_cast<std::size_t>(b.index)].index != static_cast<int>(li)) continue;
+    if (constraints.max_score_ratio < 1 && std::isfinite(b.second) && b.score > constraints.max_score_ratio * b.second) {
+      continue;
+    }
+    const Region& l = left.regions[li];
+    const Region& r = right.regions[static_cast<std::size_t>(b.index)];
+    RegionMatch m;
+    m.left = static_cast<int>(li);
+    m.right = b.index;
+    m.score = b.score;
+    m.similarity = matcher == RegionMatcher::signature
+                       ? 1.0 / (1.0 + std::sqrt(b.score / kSignatureSize))
+                       : 1.0 - b.score / (l.area + r.area);
+    m.disparity = l.centroid.x - r.centroid.x;
+    m.dy = l.centroid.y - r.centroid.y;
+    matches.push_back(m);
+  }
+  return matches;
+}
+
+}  // namespace keystone
