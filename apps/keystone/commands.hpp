@@ -26,6 +26,12 @@ struct RegionOptions {
   int min_area = 0;
   int edge_threshold = 0;
   int blur_radius = -1;
+  // Constraint overrides (negative = the preset's value).
+  double max_signature_rms = -1;
+  double max_pixel_difference = -1;
+  double max_score_ratio = -1;
+  double max_color_distance = -1;
+  double max_dy_deviation = -1;
 
   void add_to(CLI::App& cmd);
   RegionStereoParams params() const;

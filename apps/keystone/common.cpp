@@ -28,6 +28,13 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--min-area", min_area, "smallest region kept, pixels (default 40)");
   cmd.add_option("--edge-threshold", edge_threshold, "edge strength that stops region growing (default 96)");
   cmd.add_option("--blur-radius", blur_radius, "box blur radius, 0 = off (default 1)");
+  cmd.add_option("--max-signature-rms", max_signature_rms, "reject matches whose signatures differ by more (rms, px)");
+  cmd.add_option("--max-pixel-difference", max_pixel_difference,
+                 "pixel matcher: reject matches whose masks differ in more than this fraction of pixels");
+  cmd.add_option("--max-ratio", max_score_ratio, "ratio test: best / second-best score at most this (1 = off)");
+  cmd.add_option("--max-dy-deviation", max_dy_deviation,
+                 "drop matches whose dy differs from the pair's median dy by more than this (px)");
+  cmd.add_option("--max-color-distance", max_color_distance, "largest mean-colour difference of a match (levels)");
 }
 
 RegionStereoParams RegionOptions::params() const {
@@ -38,6 +45,11 @@ RegionStereoParams RegionOptions::params() const {
   if (min_area > 0) p.growing.min_area = min_area;
   if (edge_threshold > 0) p.edges.threshold = edge_threshold;
   if (blur_radius >= 0) p.blur.radius = blur_radius;
+  if (max_signature_rms >= 0) p.constraints.max_signature_rms = max_signature_rms;
+  if (max_pixel_difference >= 0) p.constraints.max_pixel_difference = max_pixel_difference;
+  if (max_score_ratio >= 0) p.constraints.max_score_ratio = max_score_ratio;
+  if (max_dy_deviation >= 0) p.constraints.max_dy_deviation = max_dy_deviation;
+  if (max_color_distance >= 0) p.constraints.max_color_distance = max_color_distance;
   p.validate();
   return p;
 }

@@ -115,6 +115,15 @@ struct MatchConstraints {
   double max_area_ratio = std::numeric_limits<double>::infinity();
   // Skip regions touching the image border: the other view cuts them differently.
   bool skip_border_regions = false;
+  // Largest allowed shape difference of the best match: the rms difference of the
+  // signatures in pixels (signature matcher), or the fraction of the two regions'
+  // pixels that differ (pixel matcher). A pair that differs more is no match.
+  double max_signature_rms = std::numeric_limits<double>::infinity();
+  double max_pixel_difference = 1.0;
+  // Vertical consistency: shaking cameras move all of the right image at once, so
+  // the matches' median dy estimates the pair's current vertical misalignment; a
+  // match whose dy deviates from it by more than this is dropped.
+  double max_dy_deviation = std::numeric_limits<double>::infinity();
 
   void validate() const;
 };
@@ -130,8 +139,12 @@ struct RegionMatch {
 // Matches every left region to its best right region of the same segmentation.
 // similarity = 1 / (1 + rms signature difference in px) for signatures, and
 // 1 - differing / (left area + right area) for pixel masks.
-std::vector<RegionMatch> match_regions(const Segmentation& left, const Segmentation& right, RegionMatcher matcher,
-                                       const MatchConstraints& constraints = {});
+struct RegionMatches {
+  std::vector<RegionMatch> matches;
+  double vertical_offset = 0;  // median dy of the matches, px (0 when there are none)
+};
+RegionMatches match_regions(const Segmentation& left, const Segmentation& right, RegionMatcher matcher,
+                            const MatchConstraints& constraints = {});
 
 // ---- The six stages together -------------------------------------------------------
 
@@ -162,12 +175,15 @@ struct RegionStereoResult {
   int width = 0, height = 0;
   ColorCorrection correction;
   std::vector<Segmentation> left, right;           // one per colour threshold
-  std::vector<std::vector<RegionMatch>> matches;   // per segmentation
+  std::vector<RegionMatches> matches;              // per segmentation
   std::vector<double> segmentation_scores;         // sum of match similarities
   int best_segmentation = 0;                       // the one whose matches score best
   RegionStereoTiming timing;
 
-  const std::vector<RegionMatch>& best_matches() const { return matches[static_cast<std::size_t>(best_segmentation)]; }
+  const std::vector<RegionMatch>& best_matches() const {
+    return matches[static_cast<std::size_t>(best_segmentation)].matches;
+  }
+  double vertical_offset() const { return matches[static_cast<std::size_t>(best_segmentation)].vertical_offset; }
 };
 
 // The whole pipeline on one stereo pair of equal size.

@@ -14,6 +14,9 @@ void MatchConstraints::validate() const {
   require(max_score_ratio > 0 && max_score_ratio <= 1, "matching: max_score_ratio must be in (0, 1]");
   require(max_color_distance >= 0, "matching: max_color_distance must be non-negative");
   require(max_area_ratio >= 1, "matching: max_area_ratio must be at least 1");
+  require(max_signature_rms >= 0, "matching: max_signature_rms must be non-negative");
+  require(max_pixel_difference >= 0 && max_pixel_difference <= 1, "matching: max_pixel_difference must be in [0, 1]");
+  require(max_dy_deviation >= 0, "matching: max_dy_deviation must be non-negative");
 }
 
 namespace {
@@ -97,8 +100,8 @@ struct Best {
 
 }  // namespace
 
-std::vector<RegionMatch> match_regions(const Segmentation& left, const Segmentation& right, RegionMatcher matcher,
-                                       const MatchConstraints& constraints) {
+RegionMatches match_regions(const Segmentation& left, const Segmentation& right, RegionMatcher matcher,
+                            const MatchConstraints& constraints) {
   constraints.validate();
   const int w = left.labels.width(), h = left.labels.height();
   auto usable = [&](const Region& r) { return !constraints.skip_border_regions || !touches_border(r, w, h); };
@@ -141,14 +144,32 @@ std::vector<RegionMatch> match_regions(const Segmentation& left, const Segmentat
     m.left = static_cast<int>(li);
     m.right = b.index;
     m.score = b.score;
-    m.similarity = matcher == RegionMatcher::signature
-                       ? 1.0 / (1.0 + std::sqrt(b.score / kSignatureSize))
-                       : 1.0 - b.score / (l.area + r.area);
+    if (matcher == RegionMatcher::signature) {
+      const double rms = std::sqrt(b.score / kSignatureSize);
+      if (rms > constraints.max_signature_rms) continue;
+      m.similarity = 1.0 / (1.0 + rms);
+    } else {
+      const double differing = b.score / (l.area + r.area);
+      if (differing > constraints.max_pixel_difference) continue;
+      m.similarity = 1.0 - differing;
+    }
     m.disparity = l.centroid.x - r.centroid.x;
     m.dy = l.centroid.y - r.centroid.y;
     matches.push_back(m);
   }
-  return matches;
+
+  RegionMatches result;
+  if (!matches.empty()) {
+    std::vector<double> dys;
+    for (const RegionMatch& m : matches) dys.push_back(m.dy);
+    const auto mid = dys.begin() + static_cast<std::ptrdiff_t>(dys.size() / 2);
+    std::nth_element(dys.begin(), mid, dys.end());
+    result.vertical_offset = *mid;
+  }
+  for (const RegionMatch& m : matches) {
+    if (std::abs(m.dy - result.vertical_offset) <= constraints.max_dy_deviation) result.matches.push_back(m);
+  }
+  return result;
 }
 
 }  // namespace keystone

@@ -77,7 +77,7 @@ RegionStereoResult region_stereo(ImageView<const Rgb8> left, ImageView<const Rgb
   for (std::size_t k = 0; k < result.left.size(); ++k) {
     result.matches.push_back(match_regions(result.left[k], result.right[k], params.matcher, params.constraints));
     double quality = 0;
-    for (const RegionMatch& m : result.matches.back()) quality += m.similarity;
+    for (const RegionMatch& m : result.matches.back().matches) quality += m.similarity;
     result.segmentation_scores.push_back(quality);
   }
   result.best_segmentation = static_cast<int>(

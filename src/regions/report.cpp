@@ -38,6 +38,7 @@ nlohmann::json regions_report(const RegionStereoResult& result) {
           {"segmentation_thresholds", std::move(thresholds)},
           {"segmentation_scores", result.segmentation_scores},
           {"color_correction", std::move(correction)},
+          {"vertical_offset", result.vertical_offset()},
           {"matches", std::move(matches)},
           {"timing_ms",
            {{"color", t.color}, {"blur", t.blur}, {"edges", t.edges}, {"regions", t.regions}, {"hulls", t.hulls},
