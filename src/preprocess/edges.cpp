@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstdlib>
 #include <vector>
 
@@ -15,13 +16,6 @@ namespace {
 struct Gradient {
   int gx = 0, gy = 0;
 };
-
-// Sobel at (x, y) of one channel, columns xm/xp already clamped to the image.
-inline Gradient sobel(const std::uint8_t* up, const std::uint8_t* mid, const std::uint8_t* down, int xm, int x, int xp) {
-  const int gx = (up[xp] + 2 * mid[xp] + down[xp]) - (up[xm] + 2 * mid[xm] + down[xm]);
-  const int gy = (down[xm] + 2 * down[x] + down[xp]) - (up[xm] + 2 * up[x] + up[xp]);
-  return {gx, gy};
-}
 
 // Keeps a pixel only if it is no weaker than both neighbours across its gradient,
 // quantised to 0, 45, 90 or 135 degrees.
@@ -45,31 +39,52 @@ EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
   params.validate();
   const int w = image.width(), h = image.height();
   EdgeMap out{Image<std::uint16_t>(w, h), Image<Gray8>(w, h)};
-  Image<Gradient> strongest(params.non_maximum_suppression ? w : 0, params.non_maximum_suppression ? h : 0);
+  const bool nms = params.non_maximum_suppression;
+  Image<Gradient> strongest(nms ? w : 0, nms ? h : 0);
+  // Rows are treated as flat arrays of r, g, b samples padded by one replicated
+  // pixel on each side, so a channel's horizontal neighbours sit 3 samples away
+  // and the Sobel loop runs branch-free over all channels at once (vectorised).
+  const std::size_t len = static_cast<std::size_t>(w) * 3;
+  std::vector<std::uint8_t> rows(3 * (len + 6));
+  std::vector<std::int16_t> gx(len), gy(len), magnitude(len);
+  auto load = [&](int slot, int y) {
+    std::uint8_t* dst = rows.data() + static_cast<std::size_t>(slot) * (len + 6);
+    const auto* src = reinterpret_cast<const std::uint8_t*>(image.row(std::clamp(y, 0, h - 1)));
+    std::copy(src, src + 3, dst);
+    std::copy(src, src + len, dst + 3);
+    std::copy(src + len - 3, src + len, dst + len + 3);
+  };
   for (int y = 0; y < h; ++y) {
-    const auto* up = reinterpret_cast<const std::uint8_t*>(image.row(std::max(y - 1, 0)));
-    const auto* mid = reinterpret_cast<const std::uint8_t*>(image.row(y));
-    const auto* down = reinterpret_cast<const std::uint8_t*>(image.row(std::min(y + 1, h - 1)));
+    load(0, y - 1), load(1, y), load(2, y + 1);
+    const std::uint8_t* up = rows.data() + 3;
+    const std::uint8_t* mid = up + len + 6;
+    const std::uint8_t* down = mid + len + 6;
+    for (std::size_t i = 0; i < len; ++i) {
+      const int dx = (up[i + 3] + 2 * mid[i + 3] + down[i + 3]) - (up[i - 3] + 2 * mid[i - 3] + down[i - 3]);
+      const int dy = (down[i - 3] + 2 * down[i] + down[i + 3]) - (up[i - 3] + 2 * up[i] + up[i + 3]);
+      gx[i] = static_cast<std::int16_t>(dx);
+      gy[i] = static_cast<std::int16_t>(dy);
+      magnitude[i] = static_cast<std::int16_t>(std::abs(dx) + std::abs(dy));
+    }
     std::uint16_t* strength = out.strength.row(y);
     for (int x = 0; x < w; ++x) {
-      const int xm = 3 * std::max(x - 1, 0), xc = 3 * x, xp = 3 * std::min(x + 1, w - 1);
-      int best = -1;
-      Gradient best_g;
-      for (int c = 0; c < 3; ++c) {
-        const Gradient g = sobel(up, mid, down, xm + c, xc + c, xp + c);
-        const int m = std::abs(g.gx) + std::abs(g.gy);
-        if (m > best) best = m, best_g = g;
+      const std::size_t i = static_cast<std::size_t>(x) * 3;
+      strength[x] = static_cast<std::uint16_t>(std::max({magnitude[i], magnitude[i + 1], magnitude[i + 2]}));
+    }
+    if (nms) {
+      for (int x = 0; x < w; ++x) {
+        std::size_t i = static_cast<std::size_t>(x) * 3;
+        if (magnitude[i + 1] > magnitude[i]) i = static_cast<std::size_t>(x) * 3 + 1;
+        if (magnitude[static_cast<std::size_t>(x) * 3 + 2] > magnitude[i]) i = static_cast<std::size_t>(x) * 3 + 2;
+        strongest(x, y) = {gx[i], gy[i]};
       }
-      strength[x] = static_cast<std::uint16_t>(best);
-      if (params.non_maximum_suppression) strongest(x, y) = best_g;
     }
   }
   for (int y = 0; y < h; ++y) {
     const std::uint16_t* strength = out.strength.row(y);
     Gray8* barrier = out.barrier.row(y);
     for (int x = 0; x < w; ++x) {
-      const bool edge = strength[x] >= params.threshold &&
-                        (!params.non_maximum_suppression || is_local_maximum(out.strength, strongest, x, y));
+      const bool edge = strength[x] >= params.threshold && (!nms || is_local_maximum(out.strength, strongest, x, y));
       barrier[x] = edge ? 255 : 0;
     }
   }

@@ -15,134 +15,190 @@ void RegionGrowingParams::validate() const {
 
 namespace {
 
-struct Pixel {
-  int x, y;
-};
+constexpr std::int32_t kUnvisited = -2;
+constexpr std::int32_t kNoRegion = -1;
 
-// Running state of the region being grown. Colour sums stay integers so the
-// membership test |c * n - sum| <= t * n needs no division.
-struct Grower {
-  ImageView<const Rgb8> image;
-  ImageView<const Gray8> barrier;
-  Image<std::int32_t>& labels;
-  int threshold;
-  std::vector<Pixel> stack;
-  std::vector<int> row_x0, row_x1;  // per image row, valid inside the current bounds
-
-  long long sum[3] = {0, 0, 0};
-  long long sum_x = 0, sum_y = 0;
-  int count = 0;
-  int x_min = 0, x_max = 0, y_min = 0, y_max = 0;
-
-  bool accepts(Rgb8 c) const {
-    const long long limit = static_cast<long long>(threshold) * count;
-    return std::llabs(static_cast<long long>(c.r) * count - sum[0]) <= limit &&
-           std::llabs(static_cast<long long>(c.g) * count - sum[1]) <= limit &&
-           std::llabs(static_cast<long long>(c.b) * count - sum[2]) <= limit;
-  }
-
-  void add(int x, int y, std::int32_t label) {
-    labels(x, y) = label;
-    const Rgb8 c = image(x, y);
-    sum[0] += c.r, sum[1] += c.g, sum[2] += c.b;
-    sum_x += x, sum_y += y;
-    ++count;
-    if (y < y_min || y > y_max) {
-      row_x0[static_cast<std::size_t>(y)] = x, row_x1[static_cast<std::size_t>(y)] = x;
-      y_min = std::min(y_min, y), y_max = std::max(y_max, y);
-    } else {
-      row_x0[static_cast<std::size_t>(y)] = std::min(row_x0[static_cast<std::size_t>(y)], x);
-      row_x1[static_cast<std::size_t>(y)] = std::max(row_x1[static_cast<std::size_t>(y)], x);
+// Region growing over a label buffer with a one-pixel frame of kNoRegion around the
+// image, and barrier pixels marked kNoRegion up front: a neighbour needs no bounds
+// check and no barrier look-up, only its label. Pixels are addressed by their
+// index in the framed buffer.
+class Grower {
+ public:
+  // Prepares the framed buffers once per image; start() then begins each segmentation.
+  Grower(ImageView<const Rgb8> image, ImageView<const Gray8> barrier)
+      : stride_(image.width() + 2),
+        initial_(static_cast<std::size_t>(stride_) * static_cast<std::size_t>(image.height() + 2), kNoRegion),
+        colors_(initial_.size()), row_x0_(static_cast<std::size_t>(image.height())),
+        row_x1_(static_cast<std::size_t>(image.height())) {
+    for (int y = 0; y < image.height(); ++y) {
+      const Gray8* b = barrier.row(y);
+      const Rgb8* c = image.row(y);
+      const std::size_t base = index(0, y);
+      for (int x = 0; x < image.width(); ++x) {
+        initial_[base + static_cast<std::size_t>(x)] = b[x] != 0 ? kNoRegion : kUnvisited;
+        colors_[base + static_cast<std::size_t>(x)] = c[x];
+      }
     }
-    x_min = std::min(x_min, x), x_max = std::max(x_max, x);
-    stack.push_back({x, y});
   }
 
-  void try_add(int x, int y, std::int32_t label) {
-    if (labels(x, y) == kUnvisited && barrier(x, y) == 0 && accepts(image(x, y))) add(x, y, label);
+  void start(int threshold) {
+    threshold_ = threshold;
+    labels_ = initial_;
   }
 
-  // Grows the region of the seed; pixels are labelled when pushed, so none is pushed twice.
-  Region grow(int seed_x, int seed_y, std::int32_t label) {
-    sum[0] = sum[1] = sum[2] = 0;
-    sum_x = sum_y = 0;
-    count = 0;
-    x_min = x_max = seed_x;
-    y_min = y_max = seed_y;
-    row_x0[static_cast<std::size_t>(seed_y)] = row_x1[static_cast<std::size_t>(seed_y)] = seed_x;
-    add(seed_x, seed_y, label);
-    const int w = image.width(), h = image.height();
-    while (!stack.empty()) {
-      const Pixel p = stack.back();
-      stack.pop_back();
-      if (p.x > 0) try_add(p.x - 1, p.y, label);
-      if (p.x + 1 < w) try_add(p.x + 1, p.y, label);
-      if (p.y > 0) try_add(p.x, p.y - 1, label);
-      if (p.y + 1 < h) try_add(p.x, p.y + 1, label);
+  std::size_t index(int x, int y) const {
+    return static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(stride_) + static_cast<std::size_t>(x + 1);
+  }
+  bool unvisited(int x, int y) const { return labels_[index(x, y)] == kUnvisited; }
+
+  // Grows the region of the seed and returns its area. Pixels are labelled when
+  // pushed, so none is pushed twice.
+  int grow(int seed_x, int seed_y, std::int32_t label) {
+    sum_[0] = sum_[1] = sum_[2] = 0;
+    sum_x_ = sum_y_ = 0;
+    count_ = 0;
+    x_min_ = x_max_ = seed_x;
+    y_min_ = y_max_ = seed_y;
+    row_x0_[static_cast<std::size_t>(seed_y)] = row_x1_[static_cast<std::size_t>(seed_y)] = seed_x;
+    add(seed_x, seed_y, index(seed_x, seed_y), label);
+    const std::size_t s = static_cast<std::size_t>(stride_);
+    while (!stack_.empty()) {
+      const auto [x, y] = stack_.back();
+      stack_.pop_back();
+      const std::size_t p = index(x, y);
+      try_add(x - 1, y, p - 1, label);
+      try_add(x + 1, y, p + 1, label);
+      try_add(x, y - 1, p - s, label);
+      try_add(x, y + 1, p + s, label);
     }
+    return count_;
+  }
+
+  // The region just grown.
+  Region region() const {
     Region r;
-    r.area = count;
-    r.centroid = {static_cast<double>(sum_x) / count, static_cast<double>(sum_y) / count};
-    r.bounds = {x_min, y_min, x_max - x_min + 1, y_max - y_min + 1};
-    for (int c = 0; c < 3; ++c) r.mean_color[static_cast<std::size_t>(c)] = static_cast<double>(sum[c]) / count;
-    r.rows.reserve(static_cast<std::size_t>(y_max - y_min + 1));
-    for (int y = y_min; y <= y_max; ++y) r.rows.push_back({y, row_x0[static_cast<std::size_t>(y)], row_x1[static_cast<std::size_t>(y)]});
+    r.area = count_;
+    r.centroid = {static_cast<double>(sum_x_) / count_, static_cast<double>(sum_y_) / count_};
+    r.bounds = {x_min_, y_min_, x_max_ - x_min_ + 1, y_max_ - y_min_ + 1};
+    for (std::size_t c = 0; c < 3; ++c) r.mean_color[c] = static_cast<double>(sum_[c]) / count_;
+    r.rows.reserve(static_cast<std::size_t>(y_max_ - y_min_ + 1));
+    for (int y = y_min_; y <= y_max_; ++y) {
+      r.rows.push_back({y, row_x0_[static_cast<std::size_t>(y)], row_x1_[static_cast<std::size_t>(y)]});
+    }
     return r;
   }
 
-  static constexpr std::int32_t kUnvisited = -2;
-};
-
-// Marks a dropped region's pixels as belonging to no region.
-void erase_region(Image<std::int32_t>& labels, const Region& r, std::int32_t label) {
-  for (const RowExtent& row : r.rows) {
-    std::int32_t* line = labels.row(row.y);
-    for (int x = row.x0; x <= row.x1; ++x) {
-      if (line[x] == label) line[x] = -1;
+  // Marks the pixels of the region just grown as belonging to none.
+  void erase(std::int32_t label) {
+    for (int y = y_min_; y <= y_max_; ++y) {
+      for (int x = row_x0_[static_cast<std::size_t>(y)]; x <= row_x1_[static_cast<std::size_t>(y)]; ++x) {
+        std::int32_t& l = labels_[index(x, y)];
+        if (l == label) l = kNoRegion;
+      }
     }
   }
+
+  // Copies the labels without the frame.
+  void export_labels(Image<std::int32_t>& out) const {
+    for (int y = 0; y < out.height(); ++y) {
+      const std::int32_t* src = labels_.data() + index(0, y);
+      std::copy(src, src + out.width(), out.row(y));
+    }
+  }
+
+ private:
+  // Running sums stay integers so the membership test |c * n - sum| <= t * n
+  // needs no division.
+  bool accepts(Rgb8 c) const {
+    const std::int64_t limit = static_cast<std::int64_t>(threshold_) * count_;
+    return std::llabs(std::int64_t{c.r} * count_ - sum_[0]) <= limit &&
+           std::llabs(std::int64_t{c.g} * count_ - sum_[1]) <= limit &&
+           std::llabs(std::int64_t{c.b} * count_ - sum_[2]) <= limit;
+  }
+
+  // (x, y) and its buffer index p are passed together to spare a division.
+  void try_add(int x, int y, std::size_t p, std::int32_t label) {
+    if (labels_[p] == kUnvisited && accepts(colors_[p])) add(x, y, p, label);
+  }
+
+  void add(int x, int y, std::size_t p, std::int32_t label) {
+    labels_[p] = label;
+    const Rgb8 c = colors_[p];
+    sum_[0] += c.r, sum_[1] += c.g, sum_[2] += c.b;
+    sum_x_ += x, sum_y_ += y;
+    ++count_;
+    auto& x0 = row_x0_[static_cast<std::size_t>(y)];
+    auto& x1 = row_x1_[static_cast<std::size_t>(y)];
+    if (y < y_min_ || y > y_max_) {  // 4-connected growth enters rows next to the bounds only
+      x0 = x1 = x;
+      y_min_ = std::min(y_min_, y), y_max_ = std::max(y_max_, y);
+    } else {
+      x0 = std::min(x0, x), x1 = std::max(x1, x);
+    }
+    x_min_ = std::min(x_min_, x), x_max_ = std::max(x_max_, x);
+    stack_.push_back({x, y});
+  }
+
+  struct Pixel {
+    int x, y;
+  };
+  int threshold_ = 0;
+  int stride_;
+  std::vector<std::int32_t> initial_, labels_;
+  std::vector<Rgb8> colors_;
+  std::vector<Pixel> stack_;
+  std::vector<int> row_x0_, row_x1_;  // per image row, valid inside the current bounds
+  std::int64_t sum_[3] = {0, 0, 0};
+  std::int64_t sum_x_ = 0, sum_y_ = 0;
+  int count_ = 0;
+  int x_min_ = 0, x_max_ = 0, y_min_ = 0, y_max_ = 0;
+};
+
+}  // namespace
+
+namespace {
+
+Segmentation grow_one(Grower& grower, int w, int h, int color_threshold, const RegionGrowingParams& params) {
+  Segmentation seg;
+  seg.color_threshold = color_threshold;
+  grower.start(color_threshold);
+  const double max_area = params.max_area_fraction * w * h;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (!grower.unvisited(x, y)) continue;
+      const auto label = static_cast<std::int32_t>(seg.regions.size());
+      const int area = grower.grow(x, y, label);
+      if (area < params.min_area || area > max_area) {
+        grower.erase(label);
+      } else {
+        seg.regions.push_back(grower.region());
+      }
+    }
+  }
+  seg.labels = Image<std::int32_t>(w, h);
+  grower.export_labels(seg.labels);
+  return seg;
 }
 
 }  // namespace
 
-Segmentation grow_segmentation(ImageView<const Rgb8> image, ImageView<const Gray8> barrier, int color_threshold,
-                               const RegionGrowingParams& params) {
-  params.validate();
-  require(image.width() == barrier.width() && image.height() == barrier.height(),
-          "region growing: image and barrier map differ in size");
-  const int w = image.width(), h = image.height();
-  Segmentation seg;
-  seg.color_threshold = color_threshold;
-  seg.labels = Image<std::int32_t>(w, h, Grower::kUnvisited);
-  Grower grower{image, barrier, seg.labels, color_threshold, {}, std::vector<int>(static_cast<std::size_t>(h)),
-                std::vector<int>(static_cast<std::size_t>(h))};
-  const double max_area = params.max_area_fraction * w * h;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (seg.labels(x, y) != Grower::kUnvisited) continue;
-      if (barrier(x, y) != 0) {
-        seg.labels(x, y) = -1;
-        continue;
-      }
-      const auto label = static_cast<std::int32_t>(seg.regions.size());
-      Region r = grower.grow(x, y, label);
-      if (r.area < params.min_area || r.area > max_area) {
-        erase_region(seg.labels, r, label);
-      } else {
-        seg.regions.push_back(std::move(r));
-      }
-    }
-  }
-  return seg;
-}
-
 std::vector<Segmentation> grow_segmentations(ImageView<const Rgb8> image, ImageView<const Gray8> barrier,
                                              const RegionGrowingParams& params) {
   params.validate();
+  require(image.width() == barrier.width() && image.height() == barrier.height(),
+          "region growing: image and barrier map differ in size");
+  Grower grower(image, barrier);
   std::vector<Segmentation> out;
   out.reserve(params.color_thresholds.size());
-  for (int t : params.color_thresholds) out.push_back(grow_segmentation(image, barrier, t, params));
+  for (int t : params.color_thresholds) out.push_back(grow_one(grower, image.width(), image.height(), t, params));
   return out;
+}
+
+Segmentation grow_segmentation(ImageView<const Rgb8> image, ImageView<const Gray8> barrier, int color_threshold,
+                               const RegionGrowingParams& params) {
+  RegionGrowingParams one = params;
+  one.color_thresholds = {color_threshold};
+  return std::move(grow_segmentations(image, barrier, one).front());
 }
 
 }  // namespace keystone

@@ -29,11 +29,13 @@ const RayTable kRays;
 }  // namespace
 
 std::vector<Point2> graham_scan(std::vector<Point2> points) {
-  std::sort(points.begin(), points.end(), [](Point2 a, Point2 b) { return a.y < b.y || (a.y == b.y && a.x < b.x); });
-  points.erase(std::unique(points.begin(), points.end()), points.end());
-  if (points.size() < 3) return points;
+  if (points.empty()) return points;
   // The pivot (top-most, then left-most) comes first; the rest are ordered by the
-  // angle they make with it, nearer first on ties, so collinear points drop out below.
+  // angle they make with it, nearer first on ties, so that collinear points and
+  // duplicates make no left turn and drop out of the scan below.
+  std::iter_swap(points.begin(), std::min_element(points.begin(), points.end(), [](Point2 a, Point2 b) {
+                   return a.y < b.y || (a.y == b.y && a.x < b.x);
+                 }));
   const Point2 pivot = points.front();
   std::sort(points.begin() + 1, points.end(), [&](Point2 a, Point2 b) {
     const double t = turn(pivot, a, b);
@@ -46,29 +48,50 @@ std::vector<Point2> graham_scan(std::vector<Point2> points) {
     while (hull.size() >= 2 && turn(hull[hull.size() - 2], hull.back(), p) >= 0) hull.pop_back();
     hull.push_back(p);
   }
+  // Duplicates of the pivot survive as a second point when nothing else does.
+  if (hull.size() == 2 && hull[0] == hull[1]) hull.pop_back();
   return hull;
 }
 
 Signature hull_signature(const std::vector<Point2>& hull, Point2 center) {
   Signature sig{};
   const std::size_t n = hull.size();
-  if (n == 0) return sig;
-  for (int k = 0; k < kSignatureSize; ++k) {
-    const double dx = kRays.cos[static_cast<std::size_t>(k)], dy = kRays.sin[static_cast<std::size_t>(k)];
-    // The ray center + t * (dx, dy) leaves a convex polygon through exactly one
-    // edge (two at a vertex, at the same t); take the farthest hit for robustness.
-    double best = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Point2 a = hull[i], b = hull[(i + 1) % n];
-      const double ex = b.x - a.x, ey = b.y - a.y;
-      const double denom = dx * ey - dy * ex;
-      if (std::abs(denom) < 1e-12) continue;
-      const double ax = a.x - center.x, ay = a.y - center.y;
-      const double t = (ax * ey - ay * ex) / denom;
-      const double u = (ax * dy - ay * dx) / denom;
-      if (t > best && u >= -1e-9 && u <= 1 + 1e-9) best = t;
+  if (n < 3) return sig;
+  // Walk the hull once in order of increasing ray angle (clockwise on screen, so
+  // the counter-clockwise hull backwards), each ray meeting the edge whose end
+  // points bracket it: O(72 + n) instead of testing every ray against every edge.
+  std::vector<double> angle(n);
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double a = std::atan2(hull[i].y - center.y, hull[i].x - center.x);
+    if (a < 0) a += 2 * std::numbers::pi;
+    angle[i] = a;
+    if (a < angle[first]) first = i;
+  }
+  auto vertex = [&](std::size_t step) { return (first + n - step % n) % n; };  // backwards from first
+  // Rays are visited from the first one at or after the smallest vertex angle, so
+  // angles only grow along the walk (rays before it come last, one turn later).
+  const double two_pi = 2 * std::numbers::pi;
+  const int k0 = static_cast<int>(std::ceil(angle[first] / two_pi * kSignatureSize - 1e-9)) % kSignatureSize;
+  std::size_t step = 0;
+  double a_end = angle[vertex(1)];
+  for (int j = 0; j < kSignatureSize; ++j) {
+    const int k = (k0 + j) % kSignatureSize;
+    const double theta = two_pi * k / kSignatureSize + (k < k0 ? two_pi : 0.0);
+    // Advance to the edge (vertex(step), vertex(step + 1)) whose angular span holds theta.
+    while (theta > a_end && step + 1 < n) {
+      ++step;
+      a_end = angle[vertex(step + 1)] + (step + 1 >= n ? two_pi : 0.0);
     }
-    sig[static_cast<std::size_t>(k)] = static_cast<float>(best);
+    const Point2 a = hull[vertex(step)], b = hull[vertex(step + 1)];
+    const double dx = kRays.cos[static_cast<std::size_t>(k)], dy = kRays.sin[static_cast<std::size_t>(k)];
+    const double ex = b.x - a.x, ey = b.y - a.y;
+    const double ax = a.x - center.x, ay = a.y - center.y;
+    const double denom = dx * ey - dy * ex;
+    // The ray hits the edge's supporting line at distance t; denom is never 0 for
+    // an interior centre, but a guard keeps degenerate input finite.
+    const double t = std::abs(denom) > 1e-12 ? (ax * ey - ay * ex) / denom : std::hypot(ax, ay);
+    sig[static_cast<std::size_t>(k)] = static_cast<float>(std::max(t, 0.0));
   }
   return sig;
 }
@@ -76,11 +99,17 @@ Signature hull_signature(const std::vector<Point2>& hull, Point2 center) {
 void simplify_regions(Segmentation& segmentation) {
   std::vector<Point2> corners;
   for (Region& r : segmentation.regions) {
-    // The outer corners of each row's end pixels: the hull of the region's area.
+    // The hull of the region's area is the hull of the outer corners of each row's
+    // end pixels. Where two rows meet, only the outermost corner on each side of
+    // the shared line can be a hull vertex: two candidates per line, not four.
     corners.clear();
-    for (const RowExtent& row : r.rows) {
-      const double top = row.y - 0.5, bottom = row.y + 0.5, left = row.x0 - 0.5, right = row.x1 + 0.5;
-      corners.insert(corners.end(), {{left, top}, {left, bottom}, {right, top}, {right, bottom}});
+    const std::vector<RowExtent>& rows = r.rows;
+    for (std::size_t i = 0; i <= rows.size(); ++i) {
+      const RowExtent& above = rows[i == 0 ? 0 : i - 1];
+      const RowExtent& below = rows[i == rows.size() ? i - 1 : i];
+      const double y = (i == rows.size() ? above.y : below.y) - 0.5 + (i == rows.size() ? 1.0 : 0.0);
+      corners.push_back({std::min(above.x0, below.x0) - 0.5, y});
+      corners.push_back({std::max(above.x1, below.x1) + 0.5, y});
     }
     r.hull = graham_scan(corners);
     r.signature = hull_signature(r.hull, r.centroid);
