@@ -98,6 +98,39 @@ struct Best {
   }
 };
 
+constexpr double kIncompatible = -1;
+
+// For each query, the candidates in order of key distance until the lower bound on
+// the score passes the best (or second-best) score found: an exact search that
+// scores only a small fraction of the pairs. score(q, c) returns kIncompatible
+// for pairs the constraints exclude.
+template <typename Bound, typename Score>
+std::vector<Best> nearest_partners(const std::vector<double>& query_keys, const std::vector<char>& query_usable,
+                                   const std::vector<double>& keys, const std::vector<char>& usable, Bound bound,
+                                   bool need_second, Score score) {
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (usable[i]) order.push_back(i);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
+  std::vector<Best> best(query_keys.size());
+  for (std::size_t q = 0; q < query_keys.size(); ++q) {
+    if (!query_usable[q]) continue;
+    const double k = query_keys[q];
+    auto up = std::lower_bound(order.begin(), order.end(), k, [&](std::size_t i, double v) { return keys[i] < v; });
+    auto down = up;
+    Best& b = best[q];
+    while (up != order.end() || down != order.begin()) {
+      const bool take_up = down == order.begin() || (up != order.end() && keys[*up] - k < k - keys[*(down - 1)]);
+      const std::size_t c = take_up ? *up++ : *--down;
+      if (bound(k, keys[c]) > (need_second ? b.second : b.score)) break;
+      const double s = score(q, c);
+      if (s != kIncompatible) b.offer(static_cast<int>(c), s);
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 RegionMatches match_regions(const Segmentation& left, const Segmentation& right, RegionMatcher matcher,
@@ -113,21 +146,37 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
     if (matcher == RegionMatcher::pixels) return pixels->score(left, static_cast<int>(li), static_cast<int>(ri));
     return signature_ssd(left.regions[li].signature, right.regions[ri].signature);
   };
+  // A key per region and a lower bound on the score from two keys let the search
+  // skip most pairs without changing its result: by Cauchy-Schwarz a signature SSD
+  // is at least (sum a - sum b)^2 / 72, and at least |area a - area b| pixels differ.
+  auto key = [&](const Region& r) {
+    if (matcher == RegionMatcher::pixels) return static_cast<double>(r.area);
+    double sum = 0;
+    for (float v : r.signature) sum += v;
+    return sum;
+  };
+  auto bound = [&](double a, double b) {
+    return matcher == RegionMatcher::pixels ? std::abs(a - b) : (a - b) * (a - b) / kSignatureSize;
+  };
+  std::vector<double> left_keys(nl), right_keys(nr);
+  std::vector<char> left_usable(nl), right_usable(nr);
+  for (std::size_t i = 0; i < nl; ++i) left_keys[i] = key(left.regions[i]), left_usable[i] = usable(left.regions[i]);
+  for (std::size_t i = 0; i < nr; ++i) right_keys[i] = key(right.regions[i]), right_usable[i] = usable(right.regions[i]);
 
-  // Every admissible pair is scored once; the best per left region and, for the
-  // mutual check, the best per right region are kept.
-  std::vector<Best> best_right(nl), best_left(nr);
-  std::vector<char> right_usable(nr);
-  for (std::size_t ri = 0; ri < nr; ++ri) right_usable[ri] = usable(right.regions[ri]);
-  for (std::size_t li = 0; li < nl; ++li) {
-    const Region& l = left.regions[li];
-    if (!usable(l)) continue;
-    for (std::size_t ri = 0; ri < nr; ++ri) {
-      if (!right_usable[ri] || !compatible(l, right.regions[ri], constraints)) continue;
-      const double s = score(li, ri);
-      best_right[li].offer(static_cast<int>(ri), s);
-      best_left[ri].offer(static_cast<int>(li), s);
-    }
+  // The best (and, for the ratio test, second-best) right partner of every left
+  // region; with the mutual check also the best left partner of every right region.
+  const bool need_second = constraints.max_score_ratio < 1;
+  const std::vector<Best> best_right = nearest_partners(
+      left_keys, left_usable, right_keys, right_usable, bound, need_second, [&](std::size_t li, std::size_t ri) {
+        return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri) : kIncompatible;
+      });
+  std::vector<Best> best_left;
+  if (constraints.left_right_check) {
+    best_left = nearest_partners(right_keys, right_usable, left_keys, left_usable, bound, false,
+                                 [&](std::size_t ri, std::size_t li) {
+                                   return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri)
+                                                                                                       : kIncompatible;
+                                 });
   }
 
   std::vector<RegionMatch> matches;
