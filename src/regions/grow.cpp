@@ -26,7 +26,7 @@ class Grower {
  public:
   // Prepares the framed buffers once per image; start() then begins each segmentation.
   Grower(ImageView<const Rgb8> image, ImageView<const Gray8> barrier)
-      : stride_(image.width() + 2),
+      : stride_(image.width() + 2), height_(image.height()),
         initial_(static_cast<std::size_t>(stride_) * static_cast<std::size_t>(image.height() + 2), kNoRegion),
         colors_(initial_.size()), row_x0_(static_cast<std::size_t>(image.height())),
         row_x1_(static_cast<std::size_t>(image.height())) {
@@ -51,8 +51,11 @@ class Grower {
   }
   bool unvisited(int x, int y) const { return labels_[index(x, y)] == kUnvisited; }
 
-  // Grows the region of the seed and returns its area. Pixels are labelled when
-  // pushed, so none is pushed twice.
+  // Grows the region of the seed and returns its area. The stack holds pixels from
+  // which growth continues; each one popped is widened into the longest run along
+  // its row that the region accepts, and the rows above and below that run push
+  // the first accepted pixel of each of their unvisited runs (scanline growing:
+  // every pixel is tested a few times, all in memory order).
   int grow(int seed_x, int seed_y, std::int32_t label) {
     sum_[0] = sum_[1] = sum_[2] = 0;
     sum_x_ = sum_y_ = 0;
@@ -60,16 +63,19 @@ class Grower {
     x_min_ = x_max_ = seed_x;
     y_min_ = y_max_ = seed_y;
     row_x0_[static_cast<std::size_t>(seed_y)] = row_x1_[static_cast<std::size_t>(seed_y)] = seed_x;
-    add(seed_x, seed_y, index(seed_x, seed_y), label);
-    const std::size_t s = static_cast<std::size_t>(stride_);
+    stack_.push_back({seed_x, seed_y});
     while (!stack_.empty()) {
       const auto [x, y] = stack_.back();
       stack_.pop_back();
       const std::size_t p = index(x, y);
-      try_add(x - 1, y, p - 1, label);
-      try_add(x + 1, y, p + 1, label);
-      try_add(x, y - 1, p - s, label);
-      try_add(x, y + 1, p + s, label);
+      if (labels_[p] != kUnvisited || !accepts(colors_[p])) continue;
+      add(p, label);
+      int x0 = x, x1 = x;
+      for (std::size_t q = p - 1; labels_[q] == kUnvisited && accepts(colors_[q]); --q) add(q, label), --x0;
+      for (std::size_t q = p + 1; labels_[q] == kUnvisited && accepts(colors_[q]); ++q) add(q, label), ++x1;
+      add_run(y, x0, x1);
+      if (y > 0) push_runs(y - 1, x0, x1);
+      if (y + 1 < height_) push_runs(y + 1, x0, x1);
     }
     return count_;
   }
@@ -116,27 +122,44 @@ class Grower {
            std::llabs(std::int64_t{c.b} * count_ - sum_[2]) <= limit;
   }
 
-  // (x, y) and its buffer index p are passed together to spare a division.
-  void try_add(int x, int y, std::size_t p, std::int32_t label) {
-    if (labels_[p] == kUnvisited && accepts(colors_[p])) add(x, y, p, label);
-  }
 
-  void add(int x, int y, std::size_t p, std::int32_t label) {
+  void add(std::size_t p, std::int32_t label) {
     labels_[p] = label;
     const Rgb8 c = colors_[p];
     sum_[0] += c.r, sum_[1] += c.g, sum_[2] += c.b;
-    sum_x_ += x, sum_y_ += y;
     ++count_;
-    auto& x0 = row_x0_[static_cast<std::size_t>(y)];
-    auto& x1 = row_x1_[static_cast<std::size_t>(y)];
+  }
+
+  // Books the run x0..x1 of row y, whose pixels add() has just taken.
+  void add_run(int y, int x0, int x1) {
+    const std::int64_t n = x1 - x0 + 1;
+    sum_x_ += n * (x0 + x1) / 2;
+    sum_y_ += n * y;
+    auto& r0 = row_x0_[static_cast<std::size_t>(y)];
+    auto& r1 = row_x1_[static_cast<std::size_t>(y)];
     if (y < y_min_ || y > y_max_) {  // 4-connected growth enters rows next to the bounds only
-      x0 = x1 = x;
+      r0 = x0, r1 = x1;
       y_min_ = std::min(y_min_, y), y_max_ = std::max(y_max_, y);
     } else {
-      x0 = std::min(x0, x), x1 = std::max(x1, x);
+      r0 = std::min(r0, x0), r1 = std::max(r1, x1);
     }
-    x_min_ = std::min(x_min_, x), x_max_ = std::max(x_max_, x);
-    stack_.push_back({x, y});
+    x_min_ = std::min(x_min_, x0), x_max_ = std::max(x_max_, x1);
+  }
+
+  // Pushes, for each run of unvisited pixels of row y within x0..x1, its first
+  // pixel that the region accepts now.
+  void push_runs(int y, int x0, int x1) {
+    const std::size_t base = index(0, y);
+    bool in_run = false;
+    for (int x = x0; x <= x1; ++x) {
+      const std::size_t q = base + static_cast<std::size_t>(x);
+      if (labels_[q] != kUnvisited) {
+        in_run = false;
+      } else if (!in_run && accepts(colors_[q])) {
+        stack_.push_back({x, y});
+        in_run = true;
+      }
+    }
   }
 
   struct Pixel {
@@ -144,6 +167,7 @@ class Grower {
   };
   int threshold_ = 0;
   int stride_;
+  int height_;
   std::vector<std::int32_t> initial_, labels_;
   std::vector<Rgb8> colors_;
   std::vector<Pixel> stack_;
