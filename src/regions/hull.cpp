@@ -57,40 +57,36 @@ Signature hull_signature(const std::vector<Point2>& hull, Point2 center) {
   Signature sig{};
   const std::size_t n = hull.size();
   if (n < 3) return sig;
-  // Walk the hull once in order of increasing ray angle (clockwise on screen, so
-  // the counter-clockwise hull backwards), each ray meeting the edge whose end
-  // points bracket it: O(72 + n) instead of testing every ray against every edge.
-  std::vector<double> angle(n);
-  std::size_t first = 0;
+  // Rays turn with k towards +y, the hull runs the other way round, so the walk
+  // takes the hull backwards. Each ray is tested against the edge ending at
+  // vertex `next`; when the ray has passed that vertex the walk moves one edge on.
+  // With the centre inside, every ray is met once in O(72 + n), without angles.
+  auto rel = [&](std::size_t i) { return Point2{hull[i].x - center.x, hull[i].y - center.y}; };
+  auto cross = [](double ax, double ay, double bx, double by) { return ax * by - ay * bx; };
+  auto prev = [n](std::size_t i) { return (i + n - 1) % n; };
+  // The starting edge holds the ray at 0 degrees (direction +x): its start is at or
+  // before the ray and its end after it.
+  std::size_t start = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    double a = std::atan2(hull[i].y - center.y, hull[i].x - center.x);
-    if (a < 0) a += 2 * std::numbers::pi;
-    angle[i] = a;
-    if (a < angle[first]) first = i;
-  }
-  auto vertex = [&](std::size_t step) { return (first + n - step % n) % n; };  // backwards from first
-  // Rays are visited from the first one at or after the smallest vertex angle, so
-  // angles only grow along the walk (rays before it come last, one turn later).
-  const double two_pi = 2 * std::numbers::pi;
-  const int k0 = static_cast<int>(std::ceil(angle[first] / two_pi * kSignatureSize - 1e-9)) % kSignatureSize;
-  std::size_t step = 0;
-  double a_end = angle[vertex(1)];
-  for (int j = 0; j < kSignatureSize; ++j) {
-    const int k = (k0 + j) % kSignatureSize;
-    const double theta = two_pi * k / kSignatureSize + (k < k0 ? two_pi : 0.0);
-    // Advance to the edge (vertex(step), vertex(step + 1)) whose angular span holds theta.
-    while (theta > a_end && step + 1 < n) {
-      ++step;
-      a_end = angle[vertex(step + 1)] + (step + 1 >= n ? two_pi : 0.0);
+    const Point2 a = rel(i), b = rel(prev(i));
+    if (cross(a.x, a.y, 1, 0) >= 0 && cross(1, 0, b.x, b.y) > 0 && !(a.x < 0 && b.x < 0)) {
+      start = i;
+      break;
     }
-    const Point2 a = hull[vertex(step)], b = hull[vertex(step + 1)];
+  }
+  std::size_t from = start, next = prev(start);
+  std::size_t steps = 0;
+  for (int k = 0; k < kSignatureSize; ++k) {
     const double dx = kRays.cos[static_cast<std::size_t>(k)], dy = kRays.sin[static_cast<std::size_t>(k)];
+    for (Point2 b = rel(next); cross(dx, dy, b.x, b.y) <= 0 && steps < n; b = rel(next)) {
+      from = next, next = prev(next), ++steps;
+    }
+    const Point2 a = rel(from), b = rel(next);
     const double ex = b.x - a.x, ey = b.y - a.y;
-    const double ax = a.x - center.x, ay = a.y - center.y;
     const double denom = dx * ey - dy * ex;
-    // The ray hits the edge's supporting line at distance t; denom is never 0 for
+    // The ray meets the edge's supporting line at distance t; denom is never 0 for
     // an interior centre, but a guard keeps degenerate input finite.
-    const double t = std::abs(denom) > 1e-12 ? (ax * ey - ay * ex) / denom : std::hypot(ax, ay);
+    const double t = std::abs(denom) > 1e-12 ? (a.x * ey - a.y * ex) / denom : std::hypot(a.x, a.y);
     sig[static_cast<std::size_t>(k)] = static_cast<float>(std::max(t, 0.0));
   }
   return sig;
