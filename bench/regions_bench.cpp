@@ -4,7 +4,7 @@
 //   build/bin/keystone_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // One family only, e.g.:  --benchmark_filter='BM_Match/'
 //
-// Benchmarks, each at 320x240 and 640x480 unless noted (times in ms, wall clock):
+// Benchmarks, each at 320x240 and 640x480 unless noted (times in ms):
 //   BM_Stage/<stage>/WxH        one stage of region_stereo(paper()), both views, on the
 //                               previous stages' output prepared outside the timed loop:
 //                               color (estimate + apply to the right view), blur, edges,
@@ -22,7 +22,7 @@
 //                               pair, cv::setNumThreads(1).
 //   BM_StereoBM/default_threads/WxH
 //                               the same with OpenCV's default thread count (counter
-//                               "threads"); not single-thread, for reference only.
+//                               "opencv_threads"); not single-thread, for reference only.
 //   BM_StereoSGBM/1thread/320x240
 //                               cv::StereoSGBM(numDisparities 80, blockSize 5, MODE_SGBM,
 //                               P1 = 8*5*5, P2 = 32*5*5), cv::setNumThreads(1).
@@ -286,7 +286,7 @@ void run_matcher(benchmark::State& state, const StereoInput& in, cv::StereoMatch
     benchmark::DoNotOptimize(disparity.data);
     benchmark::ClobberMemory();
   }
-  state.counters["threads"] = cv::getNumThreads();
+  state.counters["opencv_threads"] = cv::getNumThreads();
   state.counters["valid_fraction"] = valid_fraction(disparity, matcher.getMinDisparity());
 }
 
@@ -309,11 +309,13 @@ void bm_stereo_sgbm(benchmark::State& state, Size size, int threads) {
 
 // ---- Registration ----------------------------------------------------------------------
 
+// Google Benchmark reports wall-clock ("Time", JSON real_time) and this thread's CPU
+// time; scripts/bench-regions uses real_time, which is the one that means anything for
+// BM_StereoBM/default_threads. (UseRealTime() is not set because it would append
+// "/real_time" to every name.)
 template <typename Fn>
 void add(const std::string& name, Fn&& fn) {
-  benchmark::RegisterBenchmark(name.c_str(), std::forward<Fn>(fn))
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
+  benchmark::RegisterBenchmark(name.c_str(), std::forward<Fn>(fn))->Unit(benchmark::kMillisecond);
 }
 
 void register_benchmarks() {
