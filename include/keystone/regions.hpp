@@ -82,7 +82,8 @@ using Signature = std::array<float, kSignatureSize>;
 std::vector<Point2> graham_scan(std::vector<Point2> points);
 
 // The distance from center to the hull's boundary along the rays at k * 5 degrees,
-// k = 0..71, angles measured from +x towards +y. center must lie inside the hull.
+// k = 0..71, angles measured from +x towards +y. The hull must be oriented as
+// graham_scan() returns it, and center must lie inside it.
 Signature hull_signature(const std::vector<Point2>& hull, Point2 center);
 
 // Fills hull and signature of every region.

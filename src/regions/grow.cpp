@@ -146,16 +146,16 @@ class Grower {
     x_min_ = std::min(x_min_, x0), x_max_ = std::max(x_max_, x1);
   }
 
-  // Pushes, for each run of unvisited pixels of row y within x0..x1, its first
-  // pixel that the region accepts now.
+  // Pushes the first pixel of each run of unvisited pixels of row y within x0..x1
+  // that the region accepts now.
   void push_runs(int y, int x0, int x1) {
     const std::size_t base = index(0, y);
     bool in_run = false;
     for (int x = x0; x <= x1; ++x) {
       const std::size_t q = base + static_cast<std::size_t>(x);
-      if (labels_[q] != kUnvisited) {
+      if (labels_[q] != kUnvisited || !accepts(colors_[q])) {
         in_run = false;
-      } else if (!in_run && accepts(colors_[q])) {
+      } else if (!in_run) {
         stack_.push_back({x, y});
         in_run = true;
       }

@@ -8,8 +8,8 @@ namespace keystone {
 
 namespace {
 
-// > 0 when a -> b -> c turns counter-clockwise on screen (y down), i.e. clockwise
-// in the usual y-up convention; the sign convention only has to be consistent.
+// < 0 when a -> b -> c turns counter-clockwise on screen (y down); the scan keeps
+// only such turns.
 double turn(Point2 a, Point2 b, Point2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
 
 double squared_distance(Point2 a, Point2 b) { return (a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y); }

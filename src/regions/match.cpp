@@ -184,7 +184,8 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
     const Best& b = best_right[li];
     if (b.index < 0) continue;
     if (constraints.left_right_check && best_left[static_cast<std::size_t>(b.index)].index != static_cast<int>(li)) continue;
-    if (constraints.max_score_ratio < 1 && std::isfinite(b.second) && b.score > constraints.max_score_ratio * b.second) {
+    // Two equally perfect partners (both scores 0) are as ambiguous as it gets.
+    if (need_second && std::isfinite(b.second) && (b.second <= 0 || b.score > constraints.max_score_ratio * b.second)) {
       continue;
     }
     const Region& l = left.regions[li];
