@@ -23,9 +23,9 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--max-dy", max_dy, "robot preset: largest vertical offset between matched centroids, pixels")
       ->capture_default_str();
   cmd.add_flag("--no-color-correction", no_color_correction, "skip stage 1");
-  cmd.add_option("--thresholds", thresholds, "colour thresholds, one segmentation each (default 8 14 22)")
+  cmd.add_option("--thresholds", thresholds, "colour thresholds, one segmentation each (default 6,10,16)")
       ->delimiter(',');
-  cmd.add_option("--min-area", min_area, "smallest region kept, pixels (default 40)");
+  cmd.add_option("--min-area", min_area, "smallest region kept, pixels (default 30)");
   cmd.add_option("--edge-threshold", edge_threshold, "edge strength that stops region growing (default 96)");
   cmd.add_option("--blur-radius", blur_radius, "box blur radius, 0 = off (default 1)");
   cmd.add_option("--max-signature-rms", max_signature_rms, "reject matches whose signatures differ by more (rms, px)");

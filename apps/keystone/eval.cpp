@@ -69,6 +69,29 @@ nlohmann::json evaluate_regions(const std::vector<SceneRef>& scenes, const std::
   return report;
 }
 
+// Stage 1's effect: photometric agreement of the pair before and after colour
+// correction, and the fitted map.
+nlohmann::json evaluate_color(const std::vector<SceneRef>& scenes, const RegionOptions& base) {
+  const ColorCorrectionParams params = base.params().color;
+  nlohmann::json rows = nlohmann::json::array();
+  std::printf("%-34s %10s %10s   gain r/g/b, offset r/g/b\n", "scene", "MAE before", "MAE after");
+  for (const SceneRef& ref : scenes) {
+    const StereoScene s = load_scene(ref);
+    const ColorCorrection c = estimate_color_correction(s.left, s.right, params);
+    const Image<Rgb8> corrected = apply_color_correction(s.right, c);
+    const double before = photometric_error(s.left, s.right, s.disparity, s.evaluated);
+    const double after = photometric_error(s.left, corrected, s.disparity, s.evaluated);
+    nlohmann::json map = nlohmann::json::array();
+    for (const ChannelMap& m : c.channels) map.push_back({{"gain", m.gain}, {"offset", m.offset}});
+    rows.push_back({{"scene", ref.name}, {"mae_before", before}, {"mae_after", after}, {"correction", map}});
+    std::printf("%-34s %10.2f %10.2f   %.3f/%.3f/%.3f, %.1f/%.1f/%.1f\n", ref.name.c_str(), before, after,
+                c.channels[0].gain, c.channels[1].gain, c.channels[2].gain, c.channels[0].offset, c.channels[1].offset,
+                c.channels[2].offset);
+  }
+  return {{"method", "color"}, {"metric", "mean absolute r,g,b difference at ground-truth correspondences, levels"},
+          {"scenes", std::move(rows)}};
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
@@ -84,7 +107,10 @@ void add_eval_command(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("eval", "Measure a method against ground truth on the Middlebury data sets");
-  cmd->add_option("--method", args->method, "method to evaluate")->check(CLI::IsMember({"regions"}))->capture_default_str();
+  cmd->add_option("--method", args->method,
+                  "regions: match accuracy of the region pipeline; color: photometric effect of colour correction")
+      ->check(CLI::IsMember({"regions", "color"}))
+      ->capture_default_str();
   cmd->add_option("--data", args->data, "data root holding middlebury/ (default: $KEYSTONE_DATA or ../shared/data)");
   cmd->add_option("--layouts", args->layouts, "Middlebury layouts: v2 2001 2003 2005-2006-third 2014-quarter")
       ->delimiter(',')
@@ -107,6 +133,11 @@ void add_eval_command(CLI::App& app) {
       });
     }
     require(!scenes.empty(), root.string() + ": no scenes found for the chosen layouts");
+    if (args->method == "color") {
+      const nlohmann::json report = evaluate_color(scenes, args->options);
+      if (!args->json.empty()) write_text_atomically(args->json, report.dump(2) + "\n");
+      return;
+    }
     std::vector<Variant> variants;
     for (const char* preset : {"paper", "robot"}) {
       if (args->presets != "both" && args->presets != preset) continue;

@@ -23,4 +23,11 @@ struct RegionMatchAccuracy {
 RegionMatchAccuracy evaluate_region_matches(const RegionStereoResult& result, ImageView<const GrayF> ground_truth,
                                             double tolerance = 2.0);
 
+// How well the right image's colours agree with the left's: the mean absolute
+// difference over r, g, b between each evaluated left pixel and the right pixel
+// its ground-truth disparity points at (linearly interpolated along the row).
+// Pixels whose match falls outside the right image are skipped.
+double photometric_error(ImageView<const Rgb8> left, ImageView<const Rgb8> right, ImageView<const GrayF> disparity,
+                         ImageView<const Gray8> evaluated);
+
 }  // namespace keystone

@@ -22,7 +22,8 @@ namespace keystone {
 // Images larger than this are refused before any pixel memory is allocated.
 inline constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
 
-// An image as stored in a file: the pixel type follows the file.
+// An image as stored in a file: the pixel type follows the file (16-bit colour PNG,
+// which has no pixel type of its own, is read as Rgb8).
 using AnyImage = std::variant<Image<Gray8>, Image<Rgb8>, Image<Gray16>, Image<GrayF>>;
 
 enum class ImageFormat { png, jpeg, pnm, pfm };

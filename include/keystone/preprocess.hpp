@@ -24,6 +24,16 @@ struct ColorCorrectionParams {
   // Gains outside [1/max_gain, max_gain] mean the two images do not show the same
   // scene; the fit is clamped to this range.
   double max_gain = 4.0;
+  // Fraction of the width left out at the left camera's left edge and the right
+  // camera's right edge, which the other camera does not see (about the largest
+  // disparity over the width).
+  double margin_fraction = 0.1;
+  // A channel whose quantiles differ by at most this many levels on average is left
+  // alone: below that, differences in what the two views see (a bright object
+  // half occluded, say) bias the fit more than the cameras differ. Measured on the
+  // Middlebury pairs (docs/regions.md), 8 levels leaves every well-matched pair
+  // untouched and still corrects MotorcycleE's exposure change.
+  double min_level_difference = 8.0;
 
   void validate() const;
 };

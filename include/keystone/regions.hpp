@@ -53,9 +53,9 @@ struct Segmentation {
 struct RegionGrowingParams {
   // One segmentation per threshold: a pixel joins a region while none of its
   // channels differs from the region's running mean colour by more than this.
-  std::vector<int> color_thresholds = {8, 14, 22};
+  std::vector<int> color_thresholds = {6, 10, 16};
   // Regions smaller than this carry too little shape to match: dropped.
-  int min_area = 40;
+  int min_area = 30;
   // Regions covering more than this fraction of the image (walls, floor, sky)
   // have no stable shape between views: dropped.
   double max_area_fraction = 0.2;
@@ -162,7 +162,8 @@ struct RegionStereoParams {
   static RegionStereoParams paper();
   // Constraints a robot on rectified (or nearly rectified) webcams wants: disparity
   // range 0..max_disparity, a vertical band of max_abs_dy, mutual best, ratio test,
-  // similar colour and area, no border regions.
+  // similar colour and area, no border regions, signatures within 1 px rms, and dy
+  // within 1 px of the pair's median dy.
   static RegionStereoParams robot(double max_disparity = 128, double max_abs_dy = 4);
 
   void validate() const;
@@ -187,7 +188,11 @@ struct RegionStereoResult {
   double vertical_offset() const { return matches[static_cast<std::size_t>(best_segmentation)].vertical_offset; }
 };
 
-// The whole pipeline on one stereo pair of equal size.
+// Smaller images hold no region worth matching: refused as bad input.
+inline constexpr int kMinImageSide = 8;
+
+// The whole pipeline on one stereo pair of equal size, at least kMinImageSide on
+// each side.
 RegionStereoResult region_stereo(ImageView<const Rgb8> left, ImageView<const Rgb8> right,
                                  const RegionStereoParams& params = RegionStereoParams::paper());
 

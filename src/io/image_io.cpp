@@ -63,6 +63,11 @@ template <typename T>
 void require_not_empty(ImageView<const T> image, const fs::path& path) {
   require(!image.empty(), path.string() + ": refusing to write an empty image");
 }
+// Checked here, not only in the encoder, so that the message names the file.
+void require_jpeg_quality(int quality, const fs::path& path) {
+  require(quality >= 1 && quality <= 100,
+          path.string() + ": JPEG quality " + std::to_string(quality) + " is outside 1..100");
+}
 }  // namespace
 
 void write_png(const fs::path& path, ImageView<const Gray8> image) {
@@ -79,10 +84,12 @@ void write_png(const fs::path& path, ImageView<const Gray16> image) {
 }
 void write_jpeg(const fs::path& path, ImageView<const Rgb8> image, int quality) {
   require_not_empty(image, path);
+  require_jpeg_quality(quality, path);
   write_file_atomically(path, detail::encode_jpeg(image, quality));
 }
 void write_jpeg(const fs::path& path, ImageView<const Gray8> image, int quality) {
   require_not_empty(image, path);
+  require_jpeg_quality(quality, path);
   write_file_atomically(path, detail::encode_jpeg(image, quality));
 }
 void write_pnm(const fs::path& path, ImageView<const Gray8> image) {

@@ -66,6 +66,10 @@ AnyImage decode_png(std::span<const std::uint8_t> bytes, const std::string& name
   const bool colour = (png.image.format & PNG_FORMAT_FLAG_COLOR) != 0;
   const bool wide = (png.image.format & PNG_FORMAT_FLAG_LINEAR) != 0;
   if (wide && !colour) return finish_read<Image<Gray16>>(png, PNG_FORMAT_LINEAR_Y, name);
+  // 16-bit colour has no pixel type of its own and becomes 8-bit RGB. Untagged samples
+  // are taken as they are, like 8-bit ones: by default libpng takes them for linear
+  // light and gamma-encodes them, which brightens every mid-tone (0x4000 -> 136).
+  if (wide) png.image.flags |= PNG_IMAGE_FLAG_16BIT_sRGB;
   // Palette images keep their palette's values: gray palettes become gray levels.
   if (colour) return finish_read<Image<Rgb8>>(png, PNG_FORMAT_RGB, name);
   return finish_read<Image<Gray8>>(png, PNG_FORMAT_GRAY, name);

@@ -11,6 +11,8 @@ void ColorCorrectionParams::validate() const {
   require(low_quantile >= 0.0 && low_quantile < high_quantile && high_quantile <= 1.0,
           "colour correction: need 0 <= low_quantile < high_quantile <= 1");
   require(max_gain >= 1.0, "colour correction: max_gain must be at least 1");
+  require(min_level_difference >= 0.0, "colour correction: min_level_difference must be non-negative");
+  require(margin_fraction >= 0.0 && margin_fraction < 0.5, "colour correction: margin_fraction must be in [0, 0.5)");
 }
 
 namespace {
@@ -50,13 +52,18 @@ ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<
                                           const ColorCorrectionParams& params) {
   params.validate();
   require(!left.empty() && !right.empty(), "colour correction: empty image");
-  const Histogram hl = histograms(left);
-  const Histogram hr = histograms(right);
-  const double nl = static_cast<double>(left.width()) * left.height();
-  const double nr = static_cast<double>(right.width()) * right.height();
+  // The left camera's left margin and the right camera's right margin show what
+  // the other camera does not see; only the shared part of the view is compared.
+  const int margin = static_cast<int>(params.margin_fraction * std::min(left.width(), right.width()));
+  const ImageView<const Rgb8> shared_left = left.sub({margin, 0, left.width() - margin, left.height()});
+  const ImageView<const Rgb8> shared_right = right.sub({0, 0, right.width() - margin, right.height()});
+  const Histogram hl = histograms(shared_left);
+  const Histogram hr = histograms(shared_right);
+  const double nl = static_cast<double>(shared_left.width()) * shared_left.height();
+  const double nr = static_cast<double>(shared_right.width()) * shared_right.height();
   ColorCorrection result;
   for (std::size_t c = 0; c < 3; ++c) {
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, level_difference = 0;
     int n = 0;
     for (int i = 0; i < params.quantile_count; ++i) {
       const double q = params.low_quantile +
@@ -65,14 +72,17 @@ ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<
       const double yl = quantile(hl[c], nl, q);
       if (xr < 0.5 || xr > 254.5 || yl < 0.5 || yl > 254.5) continue;  // clipped
       sx += xr, sy += yl, sxx += xr * xr, sxy += xr * yl;
+      level_difference += std::abs(yl - xr);
       ++n;
     }
     ChannelMap map;
     const double var = n * sxx - sx * sx;
-    if (n >= 2 && var > 1e-9) {
+    if (n == 0 || level_difference / n <= params.min_level_difference) {
+      // The cameras already agree: any fit would only model differences in content.
+    } else if (n >= 2 && var > 1e-9) {
       map.gain = std::clamp((n * sxy - sx * sy) / var, 1.0 / params.max_gain, params.max_gain);
       map.offset = (sy - map.gain * sx) / n;
-    } else if (n >= 1) {
+    } else {
       map.offset = (sy - sx) / n;  // a flat channel: only the offset is observable
     }
     result.channels[c] = map;

@@ -140,11 +140,6 @@ TEST(RegionGrowing, FindsEachRectangleAsOneRegionWithTheRightStatistics) {
 }
 
 TEST(RegionGrowing, BackgroundAroundShapesIsOneRegion) {
-  GTEST_SKIP() << "BUG (src/regions/grow.cpp, Grower::push_runs, scanline growing of 505d706): an unvisited "
-                  "pixel the region rejects does not end the current run (in_run stays true), so an accepted "
-                  "pixel after it in the same row is never pushed; 4-connected pixels of the region are left "
-                  "out and grown later as a separate region. Smallest case: a 3x3 background with a 1x2 shape "
-                  "at x = 1, y = 1..2 gives 3 regions instead of 2.";
   {
     // 3 x 3, background (20, 20, 20), a vertical 1 x 2 shape at x = 1, y = 1..2.
     Image<Rgb8> img(3, 3, kBackground);
@@ -230,9 +225,12 @@ Image<Gray8> rings_around(std::initializer_list<Rect> rects) {
 TEST(RegionGrowing, MinAreaAndMaxAreaFractionDropRegions) {
   const Image<Rgb8> img = three_rectangles();
   const Image<Gray8> rings = rings_around({kA, kB, kC});  // shapes outlined as in the pipeline
-  // Defaults: min_area 40 drops C (35 px); max fraction 0.2 drops the background.
+  // min_area 40 drops C (35 px); max fraction 0.2 drops the background.
   {
-    const Segmentation seg = grow_segmentation(img, rings, 8);
+    RegionGrowingParams p;
+    p.min_area = 40;
+    p.max_area_fraction = 0.2;
+    const Segmentation seg = grow_segmentation(img, rings, 8, p);
     expect_consistent_labels(seg);
     ASSERT_EQ(seg.regions.size(), 2u);
     EXPECT_EQ(seg.regions[0].area, 80);

@@ -19,6 +19,9 @@ RegionStereoParams RegionStereoParams::robot(double max_disparity, double max_ab
   p.constraints.max_color_distance = 24;
   p.constraints.max_area_ratio = 1.5;
   p.constraints.skip_border_regions = true;
+  p.constraints.max_signature_rms = 1.0;
+  p.constraints.max_pixel_difference = 0.2;
+  p.constraints.max_dy_deviation = 1.0;
   return p;
 }
 
@@ -34,6 +37,10 @@ RegionStereoResult region_stereo(ImageView<const Rgb8> left, ImageView<const Rgb
                                  const RegionStereoParams& params) {
   params.validate();
   require(!left.empty() && !right.empty(), "region stereo: empty image");
+  require(left.width() >= kMinImageSide && left.height() >= kMinImageSide,
+          "region stereo: images must be at least " + std::to_string(kMinImageSide) + "x" +
+              std::to_string(kMinImageSide) + " pixels (got " + std::to_string(left.width()) + "x" +
+              std::to_string(left.height()) + ")");
   require(left.width() == right.width() && left.height() == right.height(),
           "region stereo: left and right images differ in size (" + std::to_string(left.width()) + "x" +
               std::to_string(left.height()) + " vs " + std::to_string(right.width()) + "x" +
