@@ -89,8 +89,10 @@ struct Best {
   int index = -1;
   double score = std::numeric_limits<double>::infinity();
   double second = std::numeric_limits<double>::infinity();
+  // Equal scores go to the lower index, so the result does not depend on the
+  // order in which candidates are visited.
   void offer(int i, double s) {
-    if (s < score) {
+    if (s < score || (s == score && i < index)) {
       second = score, score = s, index = i;
     } else if (s < second) {
       second = s;
@@ -100,32 +102,56 @@ struct Best {
 
 constexpr double kIncompatible = -1;
 
-// For each query, the candidates in order of key distance until the lower bound on
-// the score passes the best (or second-best) score found: an exact search that
-// scores only a small fraction of the pairs. score(q, c) returns kIncompatible
-// for pairs the constraints exclude.
+// The regions one side offers to the search: a key per region (see match_regions),
+// its centroid row, and whether the constraints let it take part at all.
+struct SearchSide {
+  std::vector<double> keys, rows;
+  std::vector<char> usable;
+};
+
+// The best (and, when need_second, second-best) candidate of every query. Exact:
+// a pair is only skipped when the lower bound on its score already exceeds the
+// score it would have to beat. With a vertical band (finite band), candidates are
+// taken from the band of centroid rows around the query, where the constraints
+// leave few; without one, in order of key distance until the bound stops the walk.
+// score(q, c) returns kIncompatible for pairs the constraints exclude.
 template <typename Bound, typename Score>
-std::vector<Best> nearest_partners(const std::vector<double>& query_keys, const std::vector<char>& query_usable,
-                                   const std::vector<double>& keys, const std::vector<char>& usable, Bound bound,
+std::vector<Best> nearest_partners(const SearchSide& queries, const SearchSide& candidates, double band, Bound bound,
                                    bool need_second, Score score) {
+  const bool banded = std::isfinite(band);
+  const std::vector<double>& sort_by = banded ? candidates.rows : candidates.keys;
   std::vector<std::size_t> order;
-  for (std::size_t i = 0; i < keys.size(); ++i) {
-    if (usable[i]) order.push_back(i);
+  for (std::size_t i = 0; i < candidates.keys.size(); ++i) {
+    if (candidates.usable[i]) order.push_back(i);
   }
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
-  std::vector<Best> best(query_keys.size());
-  for (std::size_t q = 0; q < query_keys.size(); ++q) {
-    if (!query_usable[q]) continue;
-    const double k = query_keys[q];
-    auto up = std::lower_bound(order.begin(), order.end(), k, [&](std::size_t i, double v) { return keys[i] < v; });
-    auto down = up;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return sort_by[a] < sort_by[b]; });
+  auto first_at_least = [&](double v) {
+    return std::lower_bound(order.begin(), order.end(), v, [&](std::size_t i, double x) { return sort_by[i] < x; });
+  };
+  std::vector<Best> best(queries.keys.size());
+  for (std::size_t q = 0; q < queries.keys.size(); ++q) {
+    if (!queries.usable[q]) continue;
+    const double k = queries.keys[q];
     Best& b = best[q];
-    while (up != order.end() || down != order.begin()) {
-      const bool take_up = down == order.begin() || (up != order.end() && keys[*up] - k < k - keys[*(down - 1)]);
-      const std::size_t c = take_up ? *up++ : *--down;
-      if (bound(k, keys[c]) > (need_second ? b.second : b.score)) break;
+    auto beaten = [&](std::size_t c) { return bound(k, candidates.keys[c]) > (need_second ? b.second : b.score); };
+    auto offer = [&](std::size_t c) {
       const double s = score(q, c);
       if (s != kIncompatible) b.offer(static_cast<int>(c), s);
+    };
+    if (banded) {
+      const double row = queries.rows[q];
+      for (auto it = first_at_least(row - band); it != order.end() && candidates.rows[*it] <= row + band; ++it) {
+        if (!beaten(*it)) offer(*it);
+      }
+      continue;
+    }
+    auto up = first_at_least(k), down = up;
+    while (up != order.end() || down != order.begin()) {
+      const bool take_up =
+          down == order.begin() || (up != order.end() && candidates.keys[*up] - k < k - candidates.keys[*(down - 1)]);
+      const std::size_t c = take_up ? *up++ : *--down;
+      if (beaten(c)) break;  // every candidate left is farther in key
+      offer(c);
     }
   }
   return best;
@@ -138,7 +164,7 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
   constraints.validate();
   const int w = left.labels.width(), h = left.labels.height();
   auto usable = [&](const Region& r) { return !constraints.skip_border_regions || !touches_border(r, w, h); };
-  const std::size_t nl = left.regions.size(), nr = right.regions.size();
+  const std::size_t nl = left.regions.size();
 
   std::optional<PixelScorer> pixels;
   if (matcher == RegionMatcher::pixels) pixels.emplace(left, right);
@@ -158,25 +184,30 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
   auto bound = [&](double a, double b) {
     return matcher == RegionMatcher::pixels ? std::abs(a - b) : (a - b) * (a - b) / kSignatureSize;
   };
-  std::vector<double> left_keys(nl), right_keys(nr);
-  std::vector<char> left_usable(nl), right_usable(nr);
-  for (std::size_t i = 0; i < nl; ++i) left_keys[i] = key(left.regions[i]), left_usable[i] = usable(left.regions[i]);
-  for (std::size_t i = 0; i < nr; ++i) right_keys[i] = key(right.regions[i]), right_usable[i] = usable(right.regions[i]);
+  auto side = [&](const Segmentation& seg) {
+    SearchSide out;
+    for (const Region& r : seg.regions) {
+      out.keys.push_back(key(r));
+      out.rows.push_back(r.centroid.y);
+      out.usable.push_back(usable(r));
+    }
+    return out;
+  };
+  const SearchSide left_side = side(left), right_side = side(right);
 
   // The best (and, for the ratio test, second-best) right partner of every left
   // region; with the mutual check also the best left partner of every right region.
   const bool need_second = constraints.max_score_ratio < 1;
-  const std::vector<Best> best_right = nearest_partners(
-      left_keys, left_usable, right_keys, right_usable, bound, need_second, [&](std::size_t li, std::size_t ri) {
+  const double band = constraints.max_abs_dy;
+  const std::vector<Best> best_right =
+      nearest_partners(left_side, right_side, band, bound, need_second, [&](std::size_t li, std::size_t ri) {
         return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri) : kIncompatible;
       });
   std::vector<Best> best_left;
   if (constraints.left_right_check) {
-    best_left = nearest_partners(right_keys, right_usable, left_keys, left_usable, bound, false,
-                                 [&](std::size_t ri, std::size_t li) {
-                                   return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri)
-                                                                                                       : kIncompatible;
-                                 });
+    best_left = nearest_partners(right_side, left_side, band, bound, false, [&](std::size_t ri, std::size_t li) {
+      return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri) : kIncompatible;
+    });
   }
 
   std::vector<RegionMatch> matches;
