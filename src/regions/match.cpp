@@ -38,11 +38,36 @@ bool compatible(const Region& l, const Region& r, const MatchConstraints& c) {
   return true;
 }
 
-double signature_ssd(const Signature& a, const Signature& b) {
+constexpr double kIncompatible = -1;
+
+// The signature split into blocks of 8 rays. By Cauchy-Schwarz the SSD of two
+// signatures is at least sum over blocks of (block sum a - block sum b)^2 / 8, a
+// bound that costs 9 operations instead of 72.
+constexpr std::size_t kBlock = 8, kBlocks = kSignatureSize / kBlock;
+using BlockSums = std::array<float, kBlocks>;
+
+BlockSums block_sums(const Signature& s) {
+  BlockSums out{};
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kSignatureSize); ++k) out[k / kBlock] += s[k];
+  return out;
+}
+
+// The SSD of two signatures, or, once it is certain to exceed limit, some value
+// above limit: the block bound is tried first, then the sum stops early.
+double signature_ssd(const Signature& a, const Signature& b, const BlockSums& ba, const BlockSums& bb, double limit) {
+  float bound = 0;
+  for (std::size_t i = 0; i < kBlocks; ++i) bound += (ba[i] - bb[i]) * (ba[i] - bb[i]);
+  bound /= kBlock;
+  if (bound > limit) return bound;
   float sum = 0;
-  for (int k = 0; k < kSignatureSize; ++k) {
-    const float d = a[static_cast<std::size_t>(k)] - b[static_cast<std::size_t>(k)];
-    sum += d * d;
+  for (std::size_t i = 0; i < kBlocks; ++i) {
+    float lanes[kBlock];  // independent partial sums, so the block vectorises
+    for (std::size_t j = 0; j < kBlock; ++j) {
+      const float d = a[i * kBlock + j] - b[i * kBlock + j];
+      lanes[j] = d * d;
+    }
+    for (float v : lanes) sum += v;
+    if (sum > limit) return sum;
   }
   return sum;
 }
@@ -64,15 +89,18 @@ class PixelScorer {
     }
   }
 
-  double score(const Segmentation& left, int li, int ri) const {
+  // Pixels that differ, or, once that is certain to exceed limit, some value above it.
+  double score(const Segmentation& left, int li, int ri, double limit) const {
     const Region& l = left.regions[static_cast<std::size_t>(li)];
     const Region& r = right_.regions[static_cast<std::size_t>(ri)];
     const int sx = static_cast<int>(std::lround(r.centroid.x - l.centroid.x));
     const int sy = static_cast<int>(std::lround(r.centroid.y - l.centroid.y));
-    int overlap = 0;
+    int overlap = 0, remaining = l.area;
     for (const auto& p : pixels_[static_cast<std::size_t>(li)]) {
       const int x = p.x + sx, y = p.y + sy;
       if (right_.labels.contains(x, y) && right_.labels(x, y) == ri) ++overlap;
+      // Even if every remaining pixel overlapped, this many would differ.
+      if ((--remaining & 63) == 0 && l.area + r.area - 2 * (overlap + remaining) > limit) break;
     }
     return static_cast<double>(l.area + r.area - 2 * overlap);
   }
@@ -100,7 +128,6 @@ struct Best {
   }
 };
 
-constexpr double kIncompatible = -1;
 
 // The regions one side offers to the search: a key per region (see match_regions),
 // its centroid row, and whether the constraints let it take part at all.
@@ -114,7 +141,8 @@ struct SearchSide {
 // score it would have to beat. With a vertical band (finite band), candidates are
 // taken from the band of centroid rows around the query, where the constraints
 // leave few; without one, in order of key distance until the bound stops the walk.
-// score(q, c) returns kIncompatible for pairs the constraints exclude.
+// score(q, c, limit) returns kIncompatible for pairs the constraints exclude, and
+// may return any value above limit once the score is certain to exceed it.
 template <typename Bound, typename Score>
 std::vector<Best> nearest_partners(const SearchSide& queries, const SearchSide& candidates, double band, Bound bound,
                                    bool need_second, Score score) {
@@ -133,9 +161,11 @@ std::vector<Best> nearest_partners(const SearchSide& queries, const SearchSide& 
     if (!queries.usable[q]) continue;
     const double k = queries.keys[q];
     Best& b = best[q];
-    auto beaten = [&](std::size_t c) { return bound(k, candidates.keys[c]) > (need_second ? b.second : b.score); };
+    // The score a candidate must beat: scores above it need not be exact.
+    auto limit = [&] { return need_second ? b.second : b.score; };
+    auto beaten = [&](std::size_t c) { return bound(k, candidates.keys[c]) > limit(); };
     auto offer = [&](std::size_t c) {
-      const double s = score(q, c);
+      const double s = score(q, c, limit());
       if (s != kIncompatible) b.offer(static_cast<int>(c), s);
     };
     if (banded) {
@@ -168,9 +198,20 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
 
   std::optional<PixelScorer> pixels;
   if (matcher == RegionMatcher::pixels) pixels.emplace(left, right);
-  auto score = [&](std::size_t li, std::size_t ri) {
-    if (matcher == RegionMatcher::pixels) return pixels->score(left, static_cast<int>(li), static_cast<int>(ri));
-    return signature_ssd(left.regions[li].signature, right.regions[ri].signature);
+  std::vector<BlockSums> left_blocks, right_blocks;
+  if (matcher == RegionMatcher::signature) {
+    for (const Region& r : left.regions) left_blocks.push_back(block_sums(r.signature));
+    for (const Region& r : right.regions) right_blocks.push_back(block_sums(r.signature));
+  }
+  // The score of a compatible pair, exact when it is at most limit (see
+  // nearest_partners); kIncompatible for pairs the constraints exclude.
+  auto score = [&](std::size_t li, std::size_t ri, double limit) {
+    if (!compatible(left.regions[li], right.regions[ri], constraints)) return kIncompatible;
+    if (matcher == RegionMatcher::pixels) {
+      return pixels->score(left, static_cast<int>(li), static_cast<int>(ri), limit);
+    }
+    return signature_ssd(left.regions[li].signature, right.regions[ri].signature, left_blocks[li], right_blocks[ri],
+                         limit);
   };
   // A key per region and a lower bound on the score from two keys let the search
   // skip most pairs without changing its result: by Cauchy-Schwarz a signature SSD
@@ -199,15 +240,11 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
   // region; with the mutual check also the best left partner of every right region.
   const bool need_second = constraints.max_score_ratio < 1;
   const double band = constraints.max_abs_dy;
-  const std::vector<Best> best_right =
-      nearest_partners(left_side, right_side, band, bound, need_second, [&](std::size_t li, std::size_t ri) {
-        return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri) : kIncompatible;
-      });
+  const std::vector<Best> best_right = nearest_partners(left_side, right_side, band, bound, need_second, score);
   std::vector<Best> best_left;
   if (constraints.left_right_check) {
-    best_left = nearest_partners(right_side, left_side, band, bound, false, [&](std::size_t ri, std::size_t li) {
-      return compatible(left.regions[li], right.regions[ri], constraints) ? score(li, ri) : kIncompatible;
-    });
+    best_left = nearest_partners(right_side, left_side, band, bound, false,
+                                 [&](std::size_t ri, std::size_t li, double limit) { return score(li, ri, limit); });
   }
 
   std::vector<RegionMatch> matches;
