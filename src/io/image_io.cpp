@@ -59,50 +59,34 @@ Image<Gray8> read_gray8(const fs::path& path) {
 }
 
 namespace {
-template <typename T>
-void require_not_empty(ImageView<const T> image, const fs::path& path) {
+// Every writer: refuse an empty image, encode in memory, then replace atomically.
+template <typename T, typename Encode>
+void write_encoded(const fs::path& path, ImageView<const T> image, Encode encode) {
   require(!image.empty(), path.string() + ": refusing to write an empty image");
+  write_file_atomically(path, encode(image));
 }
 // Checked here, not only in the encoder, so that the message names the file.
 void require_jpeg_quality(int quality, const fs::path& path) {
   require(quality >= 1 && quality <= 100,
           path.string() + ": JPEG quality " + std::to_string(quality) + " is outside 1..100");
 }
+const auto kPng = [](auto image) { return detail::encode_png(image); };
+const auto kPnm = [](auto image) { return detail::encode_pnm(image); };
 }  // namespace
 
-void write_png(const fs::path& path, ImageView<const Gray8> image) {
-  require_not_empty(image, path);
-  write_file_atomically(path, detail::encode_png(image));
-}
-void write_png(const fs::path& path, ImageView<const Rgb8> image) {
-  require_not_empty(image, path);
-  write_file_atomically(path, detail::encode_png(image));
-}
-void write_png(const fs::path& path, ImageView<const Gray16> image) {
-  require_not_empty(image, path);
-  write_file_atomically(path, detail::encode_png(image));
-}
+void write_png(const fs::path& path, ImageView<const Gray8> image) { write_encoded(path, image, kPng); }
+void write_png(const fs::path& path, ImageView<const Rgb8> image) { write_encoded(path, image, kPng); }
+void write_png(const fs::path& path, ImageView<const Gray16> image) { write_encoded(path, image, kPng); }
+void write_pnm(const fs::path& path, ImageView<const Gray8> image) { write_encoded(path, image, kPnm); }
+void write_pnm(const fs::path& path, ImageView<const Rgb8> image) { write_encoded(path, image, kPnm); }
+void write_pnm(const fs::path& path, ImageView<const Gray16> image) { write_encoded(path, image, kPnm); }
 void write_jpeg(const fs::path& path, ImageView<const Rgb8> image, int quality) {
-  require_not_empty(image, path);
   require_jpeg_quality(quality, path);
-  write_file_atomically(path, detail::encode_jpeg(image, quality));
+  write_encoded(path, image, [quality](auto v) { return detail::encode_jpeg(v, quality); });
 }
 void write_jpeg(const fs::path& path, ImageView<const Gray8> image, int quality) {
-  require_not_empty(image, path);
   require_jpeg_quality(quality, path);
-  write_file_atomically(path, detail::encode_jpeg(image, quality));
-}
-void write_pnm(const fs::path& path, ImageView<const Gray8> image) {
-  require_not_empty(image, path);
-  write_file_atomically(path, detail::encode_pnm(image));
-}
-void write_pnm(const fs::path& path, ImageView<const Rgb8> image) {
-  require_not_empty(image, path);
-  write_file_atomically(path, detail::encode_pnm(image));
-}
-void write_pnm(const fs::path& path, ImageView<const Gray16> image) {
-  require_not_empty(image, path);
-  write_file_atomically(path, detail::encode_pnm(image));
+  write_encoded(path, image, [quality](auto v) { return detail::encode_jpeg(v, quality); });
 }
 
 Image<GrayF> read_pfm(const fs::path& path) {
@@ -112,8 +96,7 @@ Image<GrayF> read_pfm(const fs::path& path) {
 }
 
 void write_pfm(const fs::path& path, ImageView<const GrayF> disparity) {
-  require_not_empty(disparity, path);
-  write_file_atomically(path, detail::encode_pfm(disparity));
+  write_encoded(path, disparity, [](auto v) { return detail::encode_pfm(v); });
 }
 
 Image<GrayF> read_kitti_disparity(const fs::path& path) {
@@ -129,7 +112,6 @@ Image<GrayF> read_kitti_disparity(const fs::path& path) {
 }
 
 void write_kitti_disparity(const fs::path& path, ImageView<const GrayF> disparity) {
-  require_not_empty(disparity, path);
   Image<Gray16> raw(disparity.width(), disparity.height());
   for (int y = 0; y < disparity.height(); ++y) {
     for (int x = 0; x < disparity.width(); ++x) {
