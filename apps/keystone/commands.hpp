@@ -14,6 +14,7 @@ namespace keystone::cli {
 void add_regions_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
+void add_lines_command(CLI::App& app);
 
 // Region pipeline options shared by regions, demo and eval.
 struct RegionOptions {

@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   keystone::cli::add_regions_command(app);
   keystone::cli::add_demo_command(app);
   keystone::cli::add_eval_command(app);
+  keystone::cli::add_lines_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

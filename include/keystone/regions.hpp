@@ -12,15 +12,11 @@
 #include <limits>
 #include <vector>
 
+#include "keystone/geometry.hpp"
 #include "keystone/image.hpp"
 #include "keystone/preprocess.hpp"
 
 namespace keystone {
-
-struct Point2 {
-  double x = 0, y = 0;
-  friend bool operator==(const Point2&, const Point2&) = default;
-};
 
 // ---- Stage 4: region extraction -------------------------------------------------
 
