@@ -145,11 +145,17 @@ std::vector<LineSegment> segment(const Gradients& g, const Image<Gray8>& ridge, 
       if (ridge(x, y) != 0) seeds.push_back({x, y});
     }
   }
-  // Strongest first; ties in scan order, so the result does not depend on the sort.
-  std::sort(seeds.begin(), seeds.end(), [&](Pixel a, Pixel b) {
-    const float ma = g.magnitude(a.x, a.y), mb = g.magnitude(b.x, b.y);
-    return ma > mb || (ma == mb && (a.y < b.y || (a.y == b.y && a.x < b.x)));
-  });
+  // Strongest first, by a counting sort on the magnitude in quarter levels; scan
+  // order within a bin keeps the result independent of any sort's tie-breaking.
+  float strongest = 0;
+  for (const Pixel p : seeds) strongest = std::max(strongest, g.magnitude(p.x, p.y));
+  const auto bin = [&](Pixel p) { return static_cast<std::size_t>((strongest - g.magnitude(p.x, p.y)) * 4); };
+  std::vector<std::size_t> start(static_cast<std::size_t>(strongest * 4) + 2, 0);
+  for (const Pixel p : seeds) ++start[bin(p) + 1];
+  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  std::vector<Pixel> ordered(seeds.size());
+  for (const Pixel p : seeds) ordered[start[bin(p)]++] = p;
+  seeds.swap(ordered);
   const double min_cos = std::cos(params.angle_tolerance);
   auto unit = [&](int x, int y) {
     const double m = g.magnitude(x, y);
@@ -191,43 +197,53 @@ std::vector<LineSegment> segment(const Gradients& g, const Image<Gray8>& ridge, 
 }
 
 // Stage 5: merges collinear segments of the same polarity that overlap or nearly
-// touch, until none is left to merge. The merged segment keeps the longer one's
-// line and spans both.
+// touch, until none is left to merge. The longer of two keeps its line and grows
+// to span both. Only segments whose directions lie within merge_angle can merge,
+// so each pass compares neighbours in a list sorted by direction.
 std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineParams& params) {
   struct Oriented {
     LineSegment s;
     double ux, uy;  // unit direction
+    bool alive;
     double distance(Point2 p) const { return std::abs(-(p.x - s.p1.x) * uy + (p.y - s.p1.y) * ux); }
     double along(Point2 p) const { return (p.x - s.p1.x) * ux + (p.y - s.p1.y) * uy; }
   };
   std::vector<Oriented> lines;
-  for (const LineSegment& s : segments) lines.push_back({s, std::cos(s.angle), std::sin(s.angle)});
-  const double min_cos = std::cos(params.merge_angle);
+  for (const LineSegment& s : segments) lines.push_back({s, std::cos(s.angle), std::sin(s.angle), true});
+  // Absorbs b into a when they are collinear, close and overlapping or nearly touching.
+  auto absorb = [&](Oriented& a, const Oriented& b) {
+    const double d = params.merge_distance;
+    if (a.distance(b.s.p1) > d || a.distance(b.s.p2) > d || b.distance(a.s.p1) > d || b.distance(a.s.p2) > d) {
+      return false;
+    }
+    const double b0 = a.along(b.s.p1), b1 = a.along(b.s.p2);
+    const double gap = std::max(std::min(b0, b1) - a.s.length, -std::max(b0, b1));
+    if (gap > params.merge_gap) return false;
+    const double t0 = std::min({0.0, b0, b1}), t1 = std::max({a.s.length, b0, b1});
+    const Point2 origin = a.s.p1;
+    a.s.strength = (a.s.strength * a.s.support + b.s.strength * b.s.support) / (a.s.support + b.s.support);
+    a.s.support += b.s.support;
+    a.s.p1 = {origin.x + t0 * a.ux, origin.y + t0 * a.uy};
+    a.s.p2 = {origin.x + t1 * a.ux, origin.y + t1 * a.uy};
+    a.s.length = t1 - t0;
+    return true;
+  };
   bool merged = true;
   while (merged) {
     merged = false;
-    std::sort(lines.begin(), lines.end(), [](const Oriented& a, const Oriented& b) { return a.s.length > b.s.length; });
-    for (std::size_t i = 0; i < lines.size(); ++i) {
-      for (std::size_t j = i + 1; j < lines.size(); ++j) {
-        Oriented& a = lines[i];
-        const Oriented& b = lines[j];
-        if (a.ux * b.ux + a.uy * b.uy < min_cos) continue;
-        const double d = params.merge_distance;
-        if (a.distance(b.s.p1) > d || a.distance(b.s.p2) > d || b.distance(a.s.p1) > d || b.distance(a.s.p2) > d) {
-          continue;
-        }
-        const double b0 = a.along(b.s.p1), b1 = a.along(b.s.p2);
-        const double gap = std::max(std::min(b0, b1) - a.s.length, -std::max(b0, b1));
-        if (gap > params.merge_gap) continue;
-        const double t0 = std::min({0.0, b0, b1}), t1 = std::max({a.s.length, b0, b1});
-        const Point2 origin = a.s.p1;
-        a.s.strength = (a.s.strength * a.s.support + b.s.strength * b.s.support) / (a.s.support + b.s.support);
-        a.s.support += b.s.support;
-        a.s.p1 = {origin.x + t0 * a.ux, origin.y + t0 * a.uy};
-        a.s.p2 = {origin.x + t1 * a.ux, origin.y + t1 * a.uy};
-        a.s.length = t1 - t0;
-        lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(j));
-        --j;
+    std::erase_if(lines, [](const Oriented& l) { return !l.alive; });
+    std::sort(lines.begin(), lines.end(), [](const Oriented& a, const Oriented& b) { return a.s.angle < b.s.angle; });
+    const std::size_t n = lines.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      // The following segments, wrapping past +pi, while their direction is close.
+      for (std::size_t step = 1; step < n; ++step) {
+        const std::size_t j = (i + step) % n;
+        const double turn = lines[j].s.angle - lines[i].s.angle + (j < i ? 2 * std::numbers::pi : 0.0);
+        if (turn > params.merge_angle) break;
+        Oriented& a = lines[i].s.length >= lines[j].s.length ? lines[i] : lines[j];
+        Oriented& b = &a == &lines[i] ? lines[j] : lines[i];
+        if (!a.alive || !b.alive || !absorb(a, b)) continue;
+        b.alive = false;
         merged = true;
       }
     }
