@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "keystone/lines.hpp"
 #include "keystone/regions.hpp"
 
 namespace keystone::cli {
@@ -48,6 +49,9 @@ void prepare_output_folder(const std::filesystem::path& dir);
 struct RegionOutputs {
   std::filesystem::path json, overlay_dir, disparity;
 };
+// The segments drawn over the image, each in its own colour.
+Image<Rgb8> draw_line_overlay(ImageView<const Gray8> image, const std::vector<LineSegment>& segments);
+
 void write_region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left, ImageView<const Rgb8> right,
                           const RegionOutputs& outputs);
 

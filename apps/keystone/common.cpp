@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "keystone/draw.hpp"
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
 #include "keystone/report.hpp"
@@ -66,6 +67,15 @@ void prepare_output_folder(const fs::path& dir) {
   fs::create_directories(dir, ec);
   require(!ec && fs::is_directory(dir), dir.string() + ": cannot create output folder" + (ec ? ": " + ec.message() : ""));
   require(access(dir.c_str(), W_OK) == 0, dir.string() + ": output folder is not writable");
+}
+
+Image<Rgb8> draw_line_overlay(ImageView<const Gray8> image, const std::vector<LineSegment>& segments) {
+  Image<Rgb8> canvas = to_rgb(image);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const LineSegment& s = segments[i];
+    draw_line(canvas, s.p1.x, s.p1.y, s.p2.x, s.p2.y, label_color(static_cast<int>(i)));
+  }
+  return canvas;
 }
 
 void write_region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left, ImageView<const Rgb8> right,

@@ -3,7 +3,10 @@
 
 #include "commands.hpp"
 #include "keystone/evaluate.hpp"
+#include "keystone/draw.hpp"
 #include "keystone/io.hpp"
+#include "keystone/lines.hpp"
+#include "keystone/report.hpp"
 
 namespace keystone::cli {
 
@@ -54,8 +57,15 @@ void add_demo_command(CLI::App& app) {
       std::cout << "  accuracy against " << args->ground_truth << ": " << acc.correct << " of " << acc.evaluated
                 << " matches within 2 px (" << 100.0 * acc.fraction() << "%)\n";
     }
+
+    const Image<Gray8> gray = to_gray(left);
+    const LineExtraction lines = extract_lines(gray);
+    write_text_atomically(out / "lines.json", lines_report(lines, gray.width(), gray.height()).dump() + "\n");
+    write_png(out / "lines.png", draw_line_overlay(gray, lines.segments));
+    std::cout << "  lines: " << lines.segments.size() << " segments in the left image, " << lines.timing.total
+              << " ms\n";
     std::cout << "  outputs in " << fs::absolute(out).lexically_normal().string()
-              << "/: regions.json, regions_disparity.pfm, regions/{segments,hulls,matches}.png\n";
+              << "/: regions.json, regions_disparity.pfm, regions/{segments,hulls,matches}.png, lines.json, lines.png\n";
   });
 }
 

@@ -2,7 +2,6 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "keystone/draw.hpp"
 #include "keystone/io.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/report.hpp"
@@ -28,14 +27,7 @@ void add_lines_command(CLI::App& app) {
     if (!args->overlay.empty()) check_output_path(args->overlay);
     const Image<Gray8> gray = read_gray8(args->image);
     const LineExtraction lines = extract_lines(gray, args->params);
-    if (!args->overlay.empty()) {
-      Image<Rgb8> canvas = to_rgb(gray);
-      for (std::size_t i = 0; i < lines.segments.size(); ++i) {
-        const LineSegment& s = lines.segments[i];
-        draw_line(canvas, s.p1.x, s.p1.y, s.p2.x, s.p2.y, label_color(static_cast<int>(i)));
-      }
-      write_png(args->overlay, canvas);
-    }
+    if (!args->overlay.empty()) write_png(args->overlay, draw_line_overlay(gray, lines.segments));
     const std::string json = lines_report(lines, gray.width(), gray.height()).dump() + "\n";
     if (args->json.empty()) std::cout << json;
     else write_text_atomically(args->json, json);
