@@ -58,9 +58,16 @@ endif()
 
 if(KEYSTONE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d ximgproc)
+  # Only the files directly in bench/ (not GLOB_RECURSE): the subfolders hold separate
+  # programs such as bench/line_peers/.
   file(GLOB KEYSTONE_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   add_executable(keystone_bench ${KEYSTONE_BENCH_SOURCES})
   target_link_libraries(keystone_bench PRIVATE keystone_lib benchmark::benchmark ${OpenCV_LIBS})
   target_include_directories(keystone_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+  # Line-segment repeatability of Keystone, LSD and FLD on the Middlebury data.
+  add_executable(keystone_line_peers bench/line_peers/main.cpp)
+  target_link_libraries(keystone_line_peers PRIVATE keystone_lib CLI11::CLI11 ${OpenCV_LIBS})
+  target_include_directories(keystone_line_peers SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

@@ -1,0 +1,223 @@
+// keystone_line_peers: line-segment repeatability of keystone::extract_lines, OpenCV's
+// LSD and OpenCV contrib's FLD against Middlebury ground truth.
+//
+//   build/bin/keystone_line_peers [--data ROOT] [--layouts v2,2005-2006-third,2014-quarter]
+//                                 [--json out.json] [--max-distance 1] [--max-angle 10]
+//                                 [--min-length 0]
+//
+// For every scene found under ROOT/middlebury (ROOT: --data, else $KEYSTONE_DATA, else
+// ../shared/data) each detector runs, with its defaults, on the left and right gray
+// images (keystone::to_gray of the RGB pair; OpenCV gets the very same pixels), and
+// the left segments are looked for in the right set with
+// keystone::evaluate_line_repeatability(), undirected (directions modulo 180 degrees,
+// since LSD and FLD do not orient segments by polarity as Keystone does), so that all
+// three are judged alike. Printed: per scene, the left segment count and the
+// repeatability of each detector, then the means over scenes (and the pooled
+// repeated / evaluated over all scenes). --min-length L evaluates only left segments at
+// least L px long (the right sets are kept whole), to compare the detectors on
+// segments of like length (their own minimum lengths differ: Keystone 10, FLD 10,
+// LSD none). Exit codes: 0 done, 2 bad input (missing
+// data root, no scenes, unreadable file; one line on stderr), 1 internal error.
+//
+// Detectors: keystone::extract_lines(LineParams{}); cv::createLineSegmentDetector(
+// cv::LSD_REFINE_STD); cv::ximgproc::createFastLineDetector() (length_threshold 10,
+// distance_threshold 1.414, Canny 50/50, aperture 3, no merge). cv::setNumThreads(1).
+
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/fast_line_detector.hpp>
+
+#include "keystone/dataset.hpp"
+#include "keystone/error.hpp"
+#include "keystone/image.hpp"
+#include "keystone/io.hpp"
+#include "keystone/line_evaluate.hpp"
+#include "keystone/lines.hpp"
+
+namespace fs = std::filesystem;
+using keystone::Gray8;
+using keystone::Image;
+using keystone::LineSegment;
+
+namespace {
+
+constexpr const char* kDetectors[] = {"keystone", "lsd", "fld"};
+constexpr int kDetectorCount = 3;
+
+// A view of the same pixels, no copy.
+cv::Mat as_mat(const Image<Gray8>& gray) {
+  return cv::Mat(gray.height(), gray.width(), CV_8UC1, const_cast<Gray8*>(gray.data()),
+                 static_cast<std::size_t>(gray.width()));
+}
+
+std::vector<LineSegment> from_cv(const std::vector<cv::Vec4f>& lines) {
+  std::vector<LineSegment> out;
+  out.reserve(lines.size());
+  for (const cv::Vec4f& l : lines) {
+    LineSegment s;
+    s.p1 = {l[0], l[1]};
+    s.p2 = {l[2], l[3]};
+    s.angle = std::atan2(s.p2.y - s.p1.y, s.p2.x - s.p1.x);
+    s.length = std::hypot(s.p2.x - s.p1.x, s.p2.y - s.p1.y);
+    out.push_back(s);
+  }
+  return out;
+}
+
+class Detectors {
+ public:
+  Detectors()
+      : lsd_(cv::createLineSegmentDetector(cv::LSD_REFINE_STD)), fld_(cv::ximgproc::createFastLineDetector()) {}
+
+  std::vector<LineSegment> run(int detector, const Image<Gray8>& gray) {
+    if (detector == 0) return keystone::extract_lines(gray).segments;
+    std::vector<cv::Vec4f> lines;
+    if (detector == 1) {
+      lsd_->detect(as_mat(gray), lines);
+    } else {
+      fld_->detect(as_mat(gray), lines);
+    }
+    return from_cv(lines);
+  }
+
+ private:
+  cv::Ptr<cv::LineSegmentDetector> lsd_;
+  cv::Ptr<cv::ximgproc::FastLineDetector> fld_;
+};
+
+struct Cell {
+  int left_segments = 0, right_segments = 0;
+  keystone::LineRepeatability r;
+};
+
+int run(const std::string& data, const std::vector<std::string>& layouts, const std::string& json_path,
+        double max_distance, double max_angle_deg, double min_length) {
+  const fs::path root = (data.empty() ? keystone::data_root() : fs::path(data)) / "middlebury";
+  keystone::require(min_length >= 0, "--min-length must be >= 0");
+  keystone::require(fs::is_directory(root), root.string() + ": no such data folder (set --data or $KEYSTONE_DATA)");
+  const std::vector<keystone::SceneRef> scenes = keystone::find_middlebury_scenes(root, layouts);
+  keystone::require(!scenes.empty(), root.string() + ": no scenes found for the chosen layouts");
+  if (!json_path.empty()) {
+    const fs::path parent = fs::path(json_path).parent_path();
+    keystone::require(parent.empty() || fs::is_directory(parent), json_path + ": no such folder");
+  }
+  const keystone::LineRepeatabilityParams params{max_distance, max_angle_deg * std::numbers::pi / 180, false};
+  params.validate();
+
+  cv::setNumThreads(1);
+  Detectors detectors;
+  std::printf("line repeatability: left segments found again in the right image at the ground-truth disparity\n"
+              "(within %.2g px, %.3g deg modulo 180; segments with ground truth on >= half their samples)\n",
+              max_distance, max_angle_deg);
+  if (min_length > 0) std::printf("left segments shorter than %.3g px left out (right sets whole)\n", min_length);
+  std::printf("\n");
+  std::printf("%-28s", "scene");
+  for (const char* d : kDetectors) std::printf(" %13s %6s", (std::string(d) + " segs").c_str(), "rep");
+  std::printf("\n");
+
+  nlohmann::json rows = nlohmann::json::array();
+  double sum_fraction[kDetectorCount] = {}, sum_segments[kDetectorCount] = {};
+  int sum_repeated[kDetectorCount] = {}, sum_evaluated[kDetectorCount] = {};
+  for (const keystone::SceneRef& ref : scenes) {
+    const keystone::StereoScene scene = keystone::load_scene(ref);
+    const Image<Gray8> left = keystone::to_gray(scene.left), right = keystone::to_gray(scene.right);
+    nlohmann::json row = {{"scene", ref.name}, {"width", left.width()}, {"height", left.height()}};
+    std::printf("%-28s", ref.name.c_str());
+    for (int d = 0; d < kDetectorCount; ++d) {
+      std::vector<LineSegment> l = detectors.run(d, left);
+      const std::vector<LineSegment> r = detectors.run(d, right);
+      std::erase_if(l, [&](const LineSegment& s) {
+        return std::hypot(s.p2.x - s.p1.x, s.p2.y - s.p1.y) < min_length;
+      });
+      Cell c;
+      c.left_segments = static_cast<int>(l.size());
+      c.right_segments = static_cast<int>(r.size());
+      c.r = keystone::evaluate_line_repeatability(l, r, scene.disparity, params);
+      std::printf(" %13d %6.3f", c.left_segments, c.r.fraction());
+      row[kDetectors[d]] = {{"left_segments", c.left_segments}, {"right_segments", c.right_segments},
+                            {"evaluated", c.r.evaluated},       {"repeated", c.r.repeated},
+                            {"repeatability", c.r.fraction()}};
+      sum_fraction[d] += c.r.fraction();
+      sum_segments[d] += c.left_segments;
+      sum_repeated[d] += c.r.repeated;
+      sum_evaluated[d] += c.r.evaluated;
+    }
+    std::printf("\n");
+    std::fflush(stdout);
+    rows.push_back(std::move(row));
+  }
+
+  const double n = static_cast<double>(scenes.size());
+  nlohmann::json means = nlohmann::json::object();
+  std::printf("%-28s", "mean over scenes");
+  for (int d = 0; d < kDetectorCount; ++d) std::printf(" %13.0f %6.3f", sum_segments[d] / n, sum_fraction[d] / n);
+  std::printf("\n%-28s", "pooled (repeated/evaluated)");
+  for (int d = 0; d < kDetectorCount; ++d) {
+    const double pooled = sum_evaluated[d] > 0 ? static_cast<double>(sum_repeated[d]) / sum_evaluated[d] : 0.0;
+    std::printf(" %13s %6.3f", "", pooled);
+    means[kDetectors[d]] = {{"left_segments", sum_segments[d] / n},
+                            {"repeatability", sum_fraction[d] / n},
+                            {"pooled_repeatability", pooled},
+                            {"evaluated", sum_evaluated[d]},
+                            {"repeated", sum_repeated[d]}};
+  }
+  std::printf("\n");
+
+  if (!json_path.empty()) {
+    const nlohmann::json report = {
+        {"metric", "line repeatability (keystone::evaluate_line_repeatability, undirected)"},
+        {"max_distance_px", max_distance},
+        {"max_angle_deg", max_angle_deg},
+        {"directed", false},
+        {"min_length_px", min_length},
+        {"detectors",
+         {{"keystone", "keystone::extract_lines, default LineParams"},
+          {"lsd", "cv::createLineSegmentDetector(cv::LSD_REFINE_STD)"},
+          {"fld", "cv::ximgproc::createFastLineDetector(), defaults"}}},
+        {"opencv_version", CV_VERSION},
+        {"scenes", std::move(rows)},
+        {"mean", std::move(means)}};
+    keystone::write_text_atomically(json_path, report.dump(2) + "\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Line-segment repeatability of Keystone, LSD and FLD on the Middlebury stereo data"};
+  std::string data, json_path;
+  std::vector<std::string> layouts = {"v2", "2005-2006-third", "2014-quarter"};
+  double max_distance = 1.0, max_angle_deg = 10.0, min_length = 0.0;
+  app.add_option("--data", data, "data root holding middlebury/ (default: $KEYSTONE_DATA or ../shared/data)");
+  app.add_option("--layouts", layouts, "Middlebury layouts: v2 2001 2003 2005-2006-third 2014-quarter")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--json", json_path, "write the table as JSON here");
+  app.add_option("--max-distance", max_distance, "pixels")->capture_default_str();
+  app.add_option("--max-angle", max_angle_deg, "degrees, modulo 180")->capture_default_str();
+  app.add_option("--min-length", min_length, "evaluate only left segments at least this long, px")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(data, layouts, json_path, max_distance, max_angle_deg, min_length);
+  } catch (const keystone::InputError& e) {
+    std::fprintf(stderr, "keystone_line_peers: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "keystone_line_peers: internal error: %s\n", e.what());
+    return 1;
+  }
+}
