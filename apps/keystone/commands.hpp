@@ -5,8 +5,11 @@
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <string>
 
+#include "keystone/io.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/regions.hpp"
 
@@ -17,26 +20,25 @@ void add_demo_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_lines_command(CLI::App& app);
 
-// Region pipeline options shared by regions, demo and eval.
+// Region pipeline options shared by regions, demo and eval. A tuning option given
+// on the command line overrides the preset's value; validate() then checks it.
 struct RegionOptions {
   std::string preset = "paper";
   std::string matcher = "signature";
   double max_disparity = 128;
   double max_dy = 4;
   bool no_color_correction = false;
-  std::vector<int> thresholds;
-  int min_area = 0;
-  int edge_threshold = 0;
-  int blur_radius = -1;
-  // Constraint overrides (negative = the preset's value).
-  double max_signature_rms = -1;
-  double max_pixel_difference = -1;
-  double max_score_ratio = -1;
-  double max_color_distance = -1;
-  double max_dy_deviation = -1;
 
   void add_to(CLI::App& cmd);
   RegionStereoParams params() const;
+
+ private:
+  // Adds a tuning option whose value, when given, apply() writes into the parameters.
+  template <typename T>
+  void tune(CLI::App& cmd, const char* name, const char* help, void (*apply)(RegionStereoParams&, const T&));
+
+  // Applies the options that were given to parameters built from the preset.
+  std::vector<std::function<void(RegionStereoParams&)>> overrides_;
 };
 
 // Refuses an output path whose folder does not exist or is not writable, so that a
@@ -45,14 +47,18 @@ void check_output_path(const std::filesystem::path& path);
 // Creates an output folder (and its parents) or explains why it cannot.
 void prepare_output_folder(const std::filesystem::path& dir);
 
-// Writes the regions command's outputs: JSON, overlays and sparse disparity.
-struct RegionOutputs {
-  std::filesystem::path json, overlay_dir, disparity;
-};
 // The segments drawn over the image, each in its own colour.
 Image<Rgb8> draw_line_overlay(ImageView<const Gray8> image, const std::vector<LineSegment>& segments);
 
-void write_region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left, ImageView<const Rgb8> right,
-                          const RegionOutputs& outputs);
+// The region pipeline's output files, encoded and ready for write_files_atomically:
+// JSON, overlays and sparse disparity, each only when its path is set.
+struct RegionOutputs {
+  std::filesystem::path json, overlay_dir, disparity;
+};
+std::vector<OutputFile> region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left,
+                                       ImageView<const Rgb8> right, const RegionOutputs& outputs);
+
+// Prints a command's result; a failed write (a closed pipe, a full disk) is an error.
+void print_to_stdout(const std::string& text);
 
 }  // namespace keystone::cli

@@ -12,6 +12,17 @@ namespace keystone::cli {
 
 namespace fs = std::filesystem;
 
+template <typename T>
+void RegionOptions::tune(CLI::App& cmd, const char* name, const char* help,
+                         void (*apply)(RegionStereoParams&, const T&)) {
+  auto value = std::make_shared<T>();  // shared by the option and the override
+  CLI::Option* option = cmd.add_option(name, *value, help);
+  if constexpr (std::is_same_v<T, std::vector<int>>) option->delimiter(',');
+  overrides_.push_back([option, value, apply](RegionStereoParams& p) {
+    if (option->count() > 0) apply(p, *value);
+  });
+}
+
 void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--preset", preset, "paper: every region matched to its strongest partner (the paper's rule); "
                                      "robot: with disparity, vertical band, mutual-best, ratio, colour and area constraints")
@@ -24,41 +35,45 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--max-dy", max_dy, "robot preset: largest vertical offset between matched centroids, pixels")
       ->capture_default_str();
   cmd.add_flag("--no-color-correction", no_color_correction, "skip stage 1");
-  cmd.add_option("--thresholds", thresholds, "colour thresholds, one segmentation each (default 6,10,16)")
-      ->delimiter(',');
-  cmd.add_option("--min-area", min_area, "smallest region kept, pixels (default 30)");
-  cmd.add_option("--edge-threshold", edge_threshold, "edge strength that stops region growing (default 96)");
-  cmd.add_option("--blur-radius", blur_radius, "box blur radius, 0 = off (default 1)");
-  cmd.add_option("--max-signature-rms", max_signature_rms, "reject matches whose signatures differ by more (rms, px)");
-  cmd.add_option("--max-pixel-difference", max_pixel_difference,
-                 "pixel matcher: reject matches whose masks differ in more than this fraction of pixels");
-  cmd.add_option("--max-ratio", max_score_ratio, "ratio test: best / second-best score at most this (1 = off)");
-  cmd.add_option("--max-dy-deviation", max_dy_deviation,
-                 "drop matches whose dy differs from the pair's median dy by more than this (px)");
-  cmd.add_option("--max-color-distance", max_color_distance, "largest mean-colour difference of a match (levels)");
+  tune<std::vector<int>>(cmd, "--thresholds", "colour thresholds, one segmentation each (default 6,10,16)",
+                                    [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.color_thresholds = v; });
+  tune<int>(cmd, "--min-area", "smallest region kept, pixels (default 30)",
+                       [](RegionStereoParams& p, const int& v) { p.growing.min_area = v; });
+  tune<int>(cmd, "--edge-threshold", "edge strength that stops region growing (default 96)",
+                       [](RegionStereoParams& p, const int& v) { p.edges.threshold = v; });
+  tune<int>(cmd, "--blur-radius", "box blur radius, 0 = off (default 1)",
+                       [](RegionStereoParams& p, const int& v) { p.blur.radius = v; });
+  tune<double>(cmd, "--max-signature-rms", "reject matches whose signatures differ by more (rms, px)",
+                          [](RegionStereoParams& p, const double& v) { p.constraints.max_signature_rms = v; });
+  tune<double>(cmd, "--max-pixel-difference",
+                          "pixel matcher: reject matches whose masks differ in more than this fraction of pixels",
+                          [](RegionStereoParams& p, const double& v) { p.constraints.max_pixel_difference = v; });
+  tune<double>(cmd, "--max-ratio", "ratio test: best / second-best score at most this (1 = off)",
+                          [](RegionStereoParams& p, const double& v) { p.constraints.max_score_ratio = v; });
+  tune<double>(cmd, "--max-dy-deviation",
+                          "drop matches whose dy differs from the pair's median dy by more than this (px)",
+                          [](RegionStereoParams& p, const double& v) { p.constraints.max_dy_deviation = v; });
+  tune<double>(cmd, "--max-color-distance", "largest mean-colour difference of a match (levels)",
+                          [](RegionStereoParams& p, const double& v) { p.constraints.max_color_distance = v; });
 }
 
 RegionStereoParams RegionOptions::params() const {
   RegionStereoParams p = preset == "robot" ? RegionStereoParams::robot(max_disparity, max_dy) : RegionStereoParams::paper();
   p.matcher = matcher == "pixels" ? RegionMatcher::pixels : RegionMatcher::signature;
   p.color_correction = !no_color_correction;
-  if (!thresholds.empty()) p.growing.color_thresholds = thresholds;
-  if (min_area > 0) p.growing.min_area = min_area;
-  if (edge_threshold > 0) p.edges.threshold = edge_threshold;
-  if (blur_radius >= 0) p.blur.radius = blur_radius;
-  if (max_signature_rms >= 0) p.constraints.max_signature_rms = max_signature_rms;
-  if (max_pixel_difference >= 0) p.constraints.max_pixel_difference = max_pixel_difference;
-  if (max_score_ratio >= 0) p.constraints.max_score_ratio = max_score_ratio;
-  if (max_dy_deviation >= 0) p.constraints.max_dy_deviation = max_dy_deviation;
-  if (max_color_distance >= 0) p.constraints.max_color_distance = max_color_distance;
+  for (const auto& apply : overrides_) apply(p);
   p.validate();
   return p;
 }
 
 void check_output_path(const fs::path& path) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  require(!fs::is_directory(path), path.string() + ": is a folder; an output file name is needed");
-  require(fs::is_directory(dir), path.string() + ": output folder " + dir.string() + " does not exist");
+  std::error_code ec;
+  const fs::file_status target = fs::symlink_status(path, ec);
+  require(!fs::is_directory(target), path.string() + ": is a folder; an output file name is needed");
+  require(!fs::exists(target) || fs::is_regular_file(target),
+          path.string() + ": exists and is not a regular file; refusing to replace it");
+  require(fs::is_directory(dir, ec), path.string() + ": output folder " + dir.string() + " does not exist");
   require(access(dir.c_str(), W_OK) == 0, path.string() + ": output folder " + dir.string() + " is not writable");
 }
 
@@ -78,18 +93,23 @@ Image<Rgb8> draw_line_overlay(ImageView<const Gray8> image, const std::vector<Li
   return canvas;
 }
 
-void write_region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left, ImageView<const Rgb8> right,
-                          const RegionOutputs& outputs) {
-  if (!outputs.disparity.empty()) write_pfm(outputs.disparity, sparse_disparity(result));
+std::vector<OutputFile> region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left,
+                                       ImageView<const Rgb8> right, const RegionOutputs& outputs) {
+  std::vector<OutputFile> files;
+  if (!outputs.disparity.empty()) files.push_back({outputs.disparity, encode_pfm(sparse_disparity(result))});
   if (!outputs.overlay_dir.empty()) {
     const RegionOverlays overlays = draw_region_overlays(result, left, right);
-    write_png(outputs.overlay_dir / "segments.png", overlays.segments);
-    write_png(outputs.overlay_dir / "hulls.png", overlays.hulls);
-    write_png(outputs.overlay_dir / "matches.png", overlays.matches);
+    files.push_back({outputs.overlay_dir / "segments.png", encode_png(overlays.segments)});
+    files.push_back({outputs.overlay_dir / "hulls.png", encode_png(overlays.hulls)});
+    files.push_back({outputs.overlay_dir / "matches.png", encode_png(overlays.matches)});
   }
-  const std::string json = regions_report(result).dump() + "\n";
-  if (outputs.json.empty()) std::cout << json;
-  else write_text_atomically(outputs.json, json);
+  if (!outputs.json.empty()) files.push_back(text_file(outputs.json, regions_report(result).dump() + "\n"));
+  return files;
+}
+
+void print_to_stdout(const std::string& text) {
+  std::cout << text << std::flush;
+  if (!std::cout) throw InputError("standard output: write failed");
 }
 
 }  // namespace keystone::cli

@@ -1,4 +1,3 @@
-#include <iostream>
 #include <memory>
 
 #include "commands.hpp"
@@ -27,10 +26,12 @@ void add_lines_command(CLI::App& app) {
     if (!args->overlay.empty()) check_output_path(args->overlay);
     const Image<Gray8> gray = read_gray8(args->image);
     const LineExtraction lines = extract_lines(gray, args->params);
-    if (!args->overlay.empty()) write_png(args->overlay, draw_line_overlay(gray, lines.segments));
+    std::vector<OutputFile> files;
+    if (!args->overlay.empty()) files.push_back({args->overlay, encode_png(draw_line_overlay(gray, lines.segments))});
     const std::string json = lines_report(lines, gray.width(), gray.height()).dump() + "\n";
-    if (args->json.empty()) std::cout << json;
-    else write_text_atomically(args->json, json);
+    if (!args->json.empty()) files.push_back(text_file(args->json, json));
+    write_files_atomically(files);
+    if (args->json.empty()) print_to_stdout(json);
   });
 }
 

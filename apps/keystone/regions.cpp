@@ -3,6 +3,7 @@
 #include "commands.hpp"
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
+#include "keystone/report.hpp"
 
 namespace keystone::cli {
 
@@ -23,11 +24,12 @@ void add_regions_command(CLI::App& app) {
     const RegionStereoParams params = args->options.params();
     if (!args->json.empty()) check_output_path(args->json);
     if (!args->disparity.empty()) check_output_path(args->disparity);
+    if (!args->overlay.empty()) prepare_output_folder(args->overlay);
     const Image<Rgb8> left = read_rgb8(args->left);
     const Image<Rgb8> right = read_rgb8(args->right);
     const RegionStereoResult result = region_stereo(left, right, params);
-    if (!args->overlay.empty()) prepare_output_folder(args->overlay);
-    write_region_outputs(result, left, right, {args->json, args->overlay, args->disparity});
+    write_files_atomically(region_outputs(result, left, right, {args->json, args->overlay, args->disparity}));
+    if (args->json.empty()) print_to_stdout(regions_report(result).dump() + "\n");
   });
 }
 

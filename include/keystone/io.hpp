@@ -26,8 +26,6 @@ inline constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
 // which has no pixel type of its own, is read as Rgb8).
 using AnyImage = std::variant<Image<Gray8>, Image<Rgb8>, Image<Gray16>, Image<GrayF>>;
 
-enum class ImageFormat { png, jpeg, pnm, pfm };
-
 // Decodes a file of any supported format into its natural pixel type.
 AnyImage read_image(const std::filesystem::path& path);
 AnyImage decode_image(std::span<const std::uint8_t> bytes, const std::string& name);
@@ -58,9 +56,24 @@ void write_pfm(const std::filesystem::path& path, ImageView<const GrayF> dispari
 Image<GrayF> read_kitti_disparity(const std::filesystem::path& path);
 void write_kitti_disparity(const std::filesystem::path& path, ImageView<const GrayF> disparity);
 
+// In-memory encoders, for writing several outputs together (write_files_atomically).
+std::vector<std::uint8_t> encode_png(ImageView<const Gray8> image);
+std::vector<std::uint8_t> encode_png(ImageView<const Rgb8> image);
+std::vector<std::uint8_t> encode_png(ImageView<const Gray16> image);
+std::vector<std::uint8_t> encode_pfm(ImageView<const GrayF> disparity);
+
 // Whole files, with the same error and atomicity rules as the image writers.
 std::vector<std::uint8_t> read_file(const std::filesystem::path& path);
 void write_file_atomically(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
 void write_text_atomically(const std::filesystem::path& path, const std::string& text);
+
+// A set of outputs written all or nothing: each goes to a temporary file first, and
+// the renames start only once every temporary is complete.
+struct OutputFile {
+  std::filesystem::path path;
+  std::vector<std::uint8_t> bytes;
+};
+void write_files_atomically(const std::vector<OutputFile>& files);
+OutputFile text_file(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace keystone

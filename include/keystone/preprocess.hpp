@@ -56,8 +56,8 @@ Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorre
 // ---- Stage 2: blur --------------------------------------------------------------
 //
 // Repeated separable box filters (running sums, cost independent of the radius);
-// three passes approximate a Gaussian of sigma = radius * 0.8 or so. Borders
-// replicate the edge pixel.
+// p passes of radius r approximate a Gaussian of sigma = sqrt(p r (r + 1) / 3).
+// Borders replicate the edge pixel.
 struct BlurParams {
   int radius = 1;  // box half-width in pixels; 0 disables the stage
   int passes = 2;  // 1 = box, 2 = triangle, 3 ~ Gaussian

@@ -18,6 +18,9 @@
 
 namespace keystone {
 
+inline constexpr int kSignatureSize = 72;   // one value every 360 / 72 = 5 degrees
+using Signature = std::array<float, kSignatureSize>;
+
 // ---- Stage 4: region extraction -------------------------------------------------
 
 // The horizontal extent of a region in one row: pixels x0..x1 inclusive. A region
@@ -34,7 +37,7 @@ struct Region {
   std::vector<RowExtent> rows;  // one per row the region touches, top to bottom
   // Stage 5 fills these.
   std::vector<Point2> hull;     // convex hull, counter-clockwise on screen (y down)
-  std::array<float, 72> signature{};  // centroid-to-hull distance every 5 degrees
+  Signature signature{};        // centroid-to-hull distance every 5 degrees
 };
 
 // One complete segmentation of an image at one colour threshold. Every pixel
@@ -69,8 +72,6 @@ std::vector<Segmentation> grow_segmentations(ImageView<const Rgb8> image, ImageV
 
 // ---- Stage 5: region simplification ----------------------------------------------
 
-inline constexpr int kSignatureSize = 72;   // one value every 360 / 72 = 5 degrees
-using Signature = std::array<float, kSignatureSize>;
 
 // Graham's scan (Cormen et al., ch. 33): the convex hull of a point set,
 // counter-clockwise on screen starting from the top-most (then left-most) point,

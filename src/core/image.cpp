@@ -1,5 +1,7 @@
 #include "keystone/image.hpp"
 
+#include "keystone/error.hpp"
+
 namespace keystone {
 
 Image<Gray8> to_gray(ImageView<const Rgb8> rgb) {
@@ -50,7 +52,7 @@ void set_channel(T& p, int c, double v) {
 
 template <typename T>
 Image<T> downsample(ImageView<const T> image, int factor) {
-  assert(factor >= 1);
+  require(factor >= 1, "downsample: factor must be at least 1");
   Image<T> out(image.width() / factor, image.height() / factor);
   const double inv = 1.0 / (factor * factor);
   for (int y = 0; y < out.height(); ++y) {

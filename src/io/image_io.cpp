@@ -74,6 +74,11 @@ const auto kPng = [](auto image) { return detail::encode_png(image); };
 const auto kPnm = [](auto image) { return detail::encode_pnm(image); };
 }  // namespace
 
+std::vector<std::uint8_t> encode_png(ImageView<const Gray8> image) { return detail::encode_png(image); }
+std::vector<std::uint8_t> encode_png(ImageView<const Rgb8> image) { return detail::encode_png(image); }
+std::vector<std::uint8_t> encode_png(ImageView<const Gray16> image) { return detail::encode_png(image); }
+std::vector<std::uint8_t> encode_pfm(ImageView<const GrayF> disparity) { return detail::encode_pfm(disparity); }
+
 void write_png(const fs::path& path, ImageView<const Gray8> image) { write_encoded(path, image, kPng); }
 void write_png(const fs::path& path, ImageView<const Rgb8> image) { write_encoded(path, image, kPng); }
 void write_png(const fs::path& path, ImageView<const Gray16> image) { write_encoded(path, image, kPng); }

@@ -106,6 +106,11 @@ AnyImage decode_pnm(std::span<const std::uint8_t> bytes, const std::string& name
   const auto maxval = static_cast<std::uint32_t>(header.unsigned_field("maxval", 65535));
   require(maxval > 0, name + ": maxval must be positive");
   check_dimensions(width, height, name);
+  // Enough bytes must follow for the declared size before any pixel memory is
+  // taken: one or two per binary sample, at least two (digit, space) per ASCII one.
+  const std::uint64_t samples = width * height * (colour ? 3 : 1);
+  const std::uint64_t needed = ascii ? 2 * samples - 1 : samples * (maxval > 255 ? 2 : 1);
+  require(bytes.size() - header.position() >= needed, name + ": truncated pixel data");
   const int w = static_cast<int>(width), h = static_cast<int>(height);
   if (maxval > 255) {
     require(!colour, name + ": 16-bit colour PNM is not supported (16-bit gray is)");

@@ -8,7 +8,8 @@
 namespace keystone {
 
 void EdgeParams::validate() const {
-  require(threshold >= 1 && threshold <= 4 * 4 * 255, "edges: threshold must be in 1..4080");
+  // |gx| + |gy| of a Sobel filter never exceeds 2 * 4 * 255.
+  require(threshold >= 1 && threshold <= 2040, "edges: threshold must be in 1..2040");
 }
 
 namespace {
@@ -37,6 +38,7 @@ bool is_local_maximum(const Image<std::uint16_t>& s, const Image<Gradient>& g, i
 
 EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
   params.validate();
+  require(!image.empty(), "edges: empty image");
   const int w = image.width(), h = image.height();
   EdgeMap out{Image<std::uint16_t>(w, h), Image<Gray8>(w, h)};
   const bool nms = params.non_maximum_suppression;

@@ -147,9 +147,9 @@ TEST(Edges, NonMaximumSuppressionOnABlurredHorizontalStep) {
 TEST(Edges, ValidateRefusesBadThresholds) {
   EXPECT_NO_THROW(EdgeParams{}.validate());
   EXPECT_NO_THROW((EdgeParams{1, false}.validate()));
-  EXPECT_NO_THROW((EdgeParams{4080, true}.validate()));
+  EXPECT_NO_THROW((EdgeParams{2040, true}.validate()));
   EXPECT_THROW((EdgeParams{0, false}.validate()), InputError);
-  EXPECT_THROW((EdgeParams{4081, false}.validate()), InputError);
+  EXPECT_THROW((EdgeParams{2041, false}.validate()), InputError);
   EXPECT_THROW(detect_edges(Image<Rgb8>(4, 4), {-5, false}), InputError);
 }
 

@@ -68,8 +68,8 @@ double photometric_error(ImageView<const Rgb8> left, ImageView<const Rgb8> right
       const float d = disparity(x, y);
       if (evaluated(x, y) == 0 || !std::isfinite(d)) continue;
       const double xr = x - static_cast<double>(d);
-      const int x0 = static_cast<int>(std::floor(xr));
-      if (x0 < 0 || x0 + 1 >= right.width()) continue;
+      if (!(xr >= 0 && xr < right.width() - 1)) continue;  // also keeps the cast below defined
+      const int x0 = static_cast<int>(xr);
       const double f = xr - x0;
       const Rgb8 a = right(x0, y), b = right(x0 + 1, y), l = left(x, y);
       total += std::abs(l.r - ((1 - f) * a.r + f * b.r)) + std::abs(l.g - ((1 - f) * a.g + f * b.g)) +

@@ -3,6 +3,7 @@
 #include <optional>
 
 #include "keystone/draw.hpp"
+#include "keystone/error.hpp"
 #include "keystone/regions.hpp"
 
 namespace keystone {
@@ -47,6 +48,9 @@ void draw_hull(ImageView<Rgb8> canvas, const Region& r, int x_offset, Rgb8 color
 
 RegionOverlays draw_region_overlays(const RegionStereoResult& result, ImageView<const Rgb8> left,
                                     ImageView<const Rgb8> right) {
+  require(left.width() == result.width && left.height() == result.height && right.width() == result.width &&
+              right.height() == result.height,
+          "overlays: the images are not the ones the result was computed on");
   const auto k = static_cast<std::size_t>(result.best_segmentation);
   const Segmentation& ls = result.left[k];
   const Segmentation& rs = result.right[k];
