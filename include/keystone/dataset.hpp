@@ -9,7 +9,9 @@
 // A ground-truth value of 0 (8-bit layouts) or +inf (PFM) means unknown.
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <string_view>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +19,10 @@
 #include "keystone/image.hpp"
 
 namespace keystone {
+
+// The layouts find_middlebury_scenes understands.
+inline constexpr std::array<std::string_view, 5> kMiddleburyLayouts = {"v2", "2001", "2003", "2005-2006-third",
+                                                                         "2014-quarter"};
 
 // The data root: $KEYSTONE_DATA if set, else ../shared/data relative to the
 // working directory.

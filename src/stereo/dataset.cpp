@@ -54,7 +54,8 @@ double v2_scale(const fs::path& folder) {
 }  // namespace
 
 std::vector<SceneRef> find_middlebury_scenes(const fs::path& root, const std::vector<std::string>& layouts) {
-  require(fs::is_directory(root), root.string() + ": no such data folder");
+  std::error_code ec;
+  require(fs::is_directory(root, ec), root.string() + ": no such data folder");
   std::vector<SceneRef> scenes;
   for (const Layout& layout : kLayouts) {
     if (!layouts.empty() && std::find(layouts.begin(), layouts.end(), layout.name) == layouts.end()) continue;
