@@ -1,4 +1,5 @@
-#include <cstdlib>
+#include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include "keystone/error.hpp"
@@ -18,6 +19,44 @@ namespace {
 constexpr std::int32_t kUnvisited = -2;
 constexpr std::int32_t kNoRegion = -1;
 
+// A colour packed as r | g << 8 | b << 16: one load per pixel.
+using PackedColor = std::uint32_t;
+
+PackedColor pack(Rgb8 c) {
+  return PackedColor{c.r} | PackedColor{c.g} << 8 | PackedColor{c.b} << 16;
+}
+
+// The membership test of a growing region. Running sums stay integers so the test
+// |c * n - sum| <= t * n needs no division; it is kept as 0 <= c * n - low <= 2 t n
+// with low = sum - t * n per channel, one unsigned comparison per channel.
+class ColorTest {
+ public:
+  explicit ColorTest(int threshold) : threshold_(threshold) {}
+
+  bool accepts(PackedColor c) const {
+    return fits(c & 0xff, low_[0]) && fits(c >> 8 & 0xff, low_[1]) && fits(c >> 16, low_[2]);
+  }
+  void add(PackedColor c) {
+    low_[0] += std::int64_t{c & 0xff} - threshold_;
+    low_[1] += std::int64_t{c >> 8 & 0xff} - threshold_;
+    low_[2] += std::int64_t{c >> 16} - threshold_;
+    ++count_;
+    range_ += 2 * threshold_;
+  }
+  std::int64_t count() const { return count_; }
+  std::int64_t sum(std::size_t channel) const { return low_[channel] + threshold_ * count_; }
+
+ private:
+  bool fits(PackedColor channel, std::int64_t low) const {
+    return static_cast<std::uint64_t>(std::int64_t{channel} * count_ - low) <= static_cast<std::uint64_t>(range_);
+  }
+
+  std::int64_t threshold_;
+  std::int64_t count_ = 0;
+  std::int64_t range_ = 0;  // 2 t n
+  std::int64_t low_[3] = {0, 0, 0};
+};
+
 // Region growing over a label buffer with a one-pixel frame of kNoRegion around the
 // image, and barrier pixels marked kNoRegion up front: a neighbour needs no bounds
 // check and no barrier look-up, only its label. Pixels are addressed by their
@@ -36,7 +75,7 @@ class Grower {
       const std::size_t base = index(0, y);
       for (int x = 0; x < image.width(); ++x) {
         initial_[base + static_cast<std::size_t>(x)] = b[x] != 0 ? kNoRegion : kUnvisited;
-        colors_[base + static_cast<std::size_t>(x)] = c[x];
+        colors_[base + static_cast<std::size_t>(x)] = pack(c[x]);
       }
     }
   }
@@ -49,34 +88,82 @@ class Grower {
   std::size_t index(int x, int y) const {
     return static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(stride_) + static_cast<std::size_t>(x + 1);
   }
-  bool unvisited(int x, int y) const { return labels_[index(x, y)] == kUnvisited; }
+  // The first unvisited pixel of row y at or after x, or the row's width if none.
+  int next_seed(int x, int y) const {
+    const std::int32_t* const row = labels_.data() + index(0, y);
+    return static_cast<int>(std::find(row + x, row + stride_ - 2, kUnvisited) - row);
+  }
 
   // Grows the region of the seed and returns its area. The stack holds pixels from
   // which growth continues; each one popped is widened into the longest run along
   // its row that the region accepts, and the rows above and below that run push
   // the first accepted pixel of each of their unvisited runs (scanline growing:
   // every pixel is tested a few times, all in memory order).
+  //
+  // The hot state lives in locals and the buffers behind plain pointers, so that
+  // stores of labels do not force reloads of it.
   int grow(int seed_x, int seed_y, std::int32_t label) {
-    sum_[0] = sum_[1] = sum_[2] = 0;
-    sum_x_ = sum_y_ = 0;
-    count_ = 0;
-    x_min_ = x_max_ = seed_x;
-    y_min_ = y_max_ = seed_y;
-    row_x0_[static_cast<std::size_t>(seed_y)] = row_x1_[static_cast<std::size_t>(seed_y)] = seed_x;
-    stack_.push_back({seed_x, seed_y});
-    while (!stack_.empty()) {
-      const auto [x, y] = stack_.back();
-      stack_.pop_back();
+    std::int32_t* const labels = labels_.data();
+    const PackedColor* const colors = colors_.data();
+    int* const row_x0 = row_x0_.data();
+    int* const row_x1 = row_x1_.data();
+    ColorTest test(threshold_);
+    std::int64_t sum_x = 0, sum_y = 0;
+    int x_min = seed_x, x_max = seed_x, y_min = seed_y, y_max = seed_y;
+    row_x0[seed_y] = row_x1[seed_y] = seed_x;
+    auto takes = [&](std::size_t q) { return labels[q] == kUnvisited && test.accepts(colors[q]); };
+    auto add = [&](std::size_t q) {
+      labels[q] = label;
+      test.add(colors[q]);
+    };
+    // The stack: a pixel is written on top anyway and kept by moving the top past
+    // it, which spares a branch per pixel.
+    std::size_t depth = 0;
+    auto reserve = [&](std::size_t more) {
+      if (stack_.size() < depth + more) stack_.resize(2 * (depth + more));
+    };
+    // Pushes the first pixel of each run of row y within x0..x1 that the region
+    // takes now.
+    auto push_runs = [&](int y, int x0, int x1) {
+      reserve(static_cast<std::size_t>(x1 - x0) + 1);
+      Pixel* const stack = stack_.data();
+      const std::size_t base = index(0, y);
+      bool in_run = false;
+      for (int x = x0; x <= x1; ++x) {
+        const bool taken = takes(base + static_cast<std::size_t>(x));
+        stack[depth] = {x, y};
+        depth += static_cast<std::size_t>(taken & !in_run);
+        in_run = taken;
+      }
+    };
+    reserve(1);
+    stack_[depth++] = {seed_x, seed_y};
+    while (depth > 0) {
+      const auto [x, y] = stack_[--depth];
       const std::size_t p = index(x, y);
-      if (labels_[p] != kUnvisited || !accepts(colors_[p])) continue;
-      add(p, label);
+      if (!takes(p)) continue;
+      add(p);
       int x0 = x, x1 = x;
-      for (std::size_t q = p - 1; labels_[q] == kUnvisited && accepts(colors_[q]); --q) add(q, label), --x0;
-      for (std::size_t q = p + 1; labels_[q] == kUnvisited && accepts(colors_[q]); ++q) add(q, label), ++x1;
-      add_run(y, x0, x1);
+      for (std::size_t q = p - 1; takes(q); --q) add(q), --x0;
+      for (std::size_t q = p + 1; takes(q); ++q) add(q), ++x1;
+      // Book the run.
+      const std::int64_t n = x1 - x0 + 1;
+      sum_x += n * (x0 + x1) / 2;
+      sum_y += n * y;
+      if (y < y_min || y > y_max) {  // 4-connected growth enters rows next to the bounds only
+        row_x0[y] = x0, row_x1[y] = x1;
+        y_min = std::min(y_min, y), y_max = std::max(y_max, y);
+      } else {
+        row_x0[y] = std::min(row_x0[y], x0), row_x1[y] = std::max(row_x1[y], x1);
+      }
+      x_min = std::min(x_min, x0), x_max = std::max(x_max, x1);
       if (y > 0) push_runs(y - 1, x0, x1);
       if (y + 1 < height_) push_runs(y + 1, x0, x1);
     }
+    count_ = static_cast<int>(test.count());
+    for (std::size_t c = 0; c < 3; ++c) sum_[c] = test.sum(c);
+    sum_x_ = sum_x, sum_y_ = sum_y;
+    x_min_ = x_min, x_max_ = x_max, y_min_ = y_min, y_max_ = y_max;
     return count_;
   }
 
@@ -113,55 +200,6 @@ class Grower {
   }
 
  private:
-  // Running sums stay integers so the membership test |c * n - sum| <= t * n
-  // needs no division.
-  bool accepts(Rgb8 c) const {
-    const std::int64_t limit = static_cast<std::int64_t>(threshold_) * count_;
-    return std::llabs(std::int64_t{c.r} * count_ - sum_[0]) <= limit &&
-           std::llabs(std::int64_t{c.g} * count_ - sum_[1]) <= limit &&
-           std::llabs(std::int64_t{c.b} * count_ - sum_[2]) <= limit;
-  }
-
-
-  void add(std::size_t p, std::int32_t label) {
-    labels_[p] = label;
-    const Rgb8 c = colors_[p];
-    sum_[0] += c.r, sum_[1] += c.g, sum_[2] += c.b;
-    ++count_;
-  }
-
-  // Books the run x0..x1 of row y, whose pixels add() has just taken.
-  void add_run(int y, int x0, int x1) {
-    const std::int64_t n = x1 - x0 + 1;
-    sum_x_ += n * (x0 + x1) / 2;
-    sum_y_ += n * y;
-    auto& r0 = row_x0_[static_cast<std::size_t>(y)];
-    auto& r1 = row_x1_[static_cast<std::size_t>(y)];
-    if (y < y_min_ || y > y_max_) {  // 4-connected growth enters rows next to the bounds only
-      r0 = x0, r1 = x1;
-      y_min_ = std::min(y_min_, y), y_max_ = std::max(y_max_, y);
-    } else {
-      r0 = std::min(r0, x0), r1 = std::max(r1, x1);
-    }
-    x_min_ = std::min(x_min_, x0), x_max_ = std::max(x_max_, x1);
-  }
-
-  // Pushes the first pixel of each run of unvisited pixels of row y within x0..x1
-  // that the region accepts now.
-  void push_runs(int y, int x0, int x1) {
-    const std::size_t base = index(0, y);
-    bool in_run = false;
-    for (int x = x0; x <= x1; ++x) {
-      const std::size_t q = base + static_cast<std::size_t>(x);
-      if (labels_[q] != kUnvisited || !accepts(colors_[q])) {
-        in_run = false;
-      } else if (!in_run) {
-        stack_.push_back({x, y});
-        in_run = true;
-      }
-    }
-  }
-
   struct Pixel {
     int x, y;
   };
@@ -169,9 +207,10 @@ class Grower {
   int stride_;
   int height_;
   std::vector<std::int32_t> initial_, labels_;
-  std::vector<Rgb8> colors_;
+  std::vector<PackedColor> colors_;
   std::vector<Pixel> stack_;
   std::vector<int> row_x0_, row_x1_;  // per image row, valid inside the current bounds
+  // The region just grown.
   std::int64_t sum_[3] = {0, 0, 0};
   std::int64_t sum_x_ = 0, sum_y_ = 0;
   int count_ = 0;
@@ -188,8 +227,7 @@ Segmentation grow_one(Grower& grower, int w, int h, int color_threshold, const R
   grower.start(color_threshold);
   const double max_area = params.max_area_fraction * w * h;
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (!grower.unvisited(x, y)) continue;
+    for (int x = grower.next_seed(0, y); x < w; x = grower.next_seed(x + 1, y)) {
       const auto label = static_cast<std::int32_t>(seg.regions.size());
       const int area = grower.grow(x, y, label);
       if (area < params.min_area || area > max_area) {

@@ -1,5 +1,7 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numbers>
 
 #include "keystone/regions.hpp"
@@ -25,6 +27,110 @@ struct RayTable {
   }
 };
 const RayTable kRays;
+
+// A pixel corner as its offset from the region's pivot corner. Corners sit on one
+// half-integer lattice, so the offsets are integers and every turn and distance of
+// the scan is exact: the same signs the double arithmetic of graham_scan() gives,
+// since it is exact on these values too, at integer cost.
+struct CornerOffset {
+  std::int32_t x, y;
+};
+
+std::int64_t turn(CornerOffset a, CornerOffset b, CornerOffset c) {
+  return std::int64_t{b.x - a.x} * (c.y - a.y) - std::int64_t{b.y - a.y} * (c.x - a.x);
+}
+
+// The angular order of graham_scan() around the pivot at offset (0, 0): a
+// counter-clockwise turn first, the nearer point on ties.
+struct AngularOrder {
+  bool operator()(CornerOffset a, CornerOffset b) const {
+    const std::int64_t t = std::int64_t{a.x} * b.y - std::int64_t{a.y} * b.x;
+    if (t != 0) return t < 0;
+    return std::int64_t{a.x} * a.x + std::int64_t{a.y} * a.y < std::int64_t{b.x} * b.x + std::int64_t{b.y} * b.y;
+  }
+};
+
+// Graham's scan over the corner candidates of a region (see collect()), reusing
+// its buffers from region to region.
+class CornerHull {
+ public:
+  // The hull of the region's pixels, exactly as graham_scan() returns it for the
+  // corners of every row: both are its strictly convex vertices, counter-clockwise
+  // from the pivot, and collect() drops only points that are none.
+  void build(const std::vector<RowExtent>& rows, std::vector<Point2>& hull) {
+    collect(rows);
+    // The points are distinct and within half a turn of the pivot, so the order is
+    // total and any sort gives the one graham_scan() sorts into.
+    std::sort(points_.begin(), points_.end(), AngularOrder{});
+    // The scan's stack never outgrows the points and the pivot.
+    scan_.resize(points_.size() + 1);
+    CornerOffset* const stack = scan_.data();
+    std::size_t size = 0;
+    stack[size++] = {0, 0};
+    for (const CornerOffset& p : points_) {
+      while (size >= 2 && turn(stack[size - 2], stack[size - 1], p) >= 0) --size;
+      stack[size++] = p;
+    }
+    // The pivot sits on half-integers and the offsets are small integers: the
+    // corners come back exactly.
+    const Point2 pivot{rows.front().x0 - 0.5, rows.front().y - 0.5};
+    hull.resize(size);
+    for (std::size_t i = 0; i < size; ++i) {
+      hull[i] = {pivot.x + static_cast<double>(stack[i].x), pivot.y + static_cast<double>(stack[i].y)};
+    }
+  }
+
+ private:
+  // The hull of the region's area is the hull of the outer corners of each row's
+  // end pixels. Where two rows meet, only the outermost corner on each side of the
+  // shared line can be a hull vertex: two candidates per line, not four. Line i
+  // lies i pixels below the top-most line, whose left corner is the pivot
+  // (top-most, then left-most) and no candidate.
+  //
+  // Of the left corners, one that some corner above and some corner below match or
+  // pass on the left lies in the triangle of those two and its line's right
+  // corner, so it is no vertex: only corners strictly left of all above or of all
+  // below remain. Likewise on the right.
+  void collect(const std::vector<RowExtent>& rows) {
+    const std::size_t lines = rows.size() + 1;
+    const int origin = rows.front().x0;
+    left_.resize(lines), right_.resize(lines), bound_.resize(lines);
+    for (std::size_t i = 0; i < lines; ++i) {
+      const RowExtent& above = rows[i == 0 ? 0 : i - 1];
+      const RowExtent& below = rows[i == rows.size() ? i - 1 : i];
+      left_[i] = std::min(above.x0, below.x0) - origin;
+      right_[i] = std::max(above.x1, below.x1) + 1 - origin;
+    }
+    // Every candidate is written, and kept by advancing past it: no branch to
+    // mispredict on which survive.
+    points_.resize(2 * lines - 1);
+    CornerOffset* const out = points_.data();
+    std::size_t kept = 0;
+    // Left side top to bottom, then right side bottom to top.
+    int beyond = std::numeric_limits<int>::max();
+    for (std::size_t i = lines; i-- > 1;) bound_[i] = beyond, beyond = std::min(beyond, left_[i]);
+    beyond = left_[0];
+    for (std::size_t i = 1; i < lines; ++i) {
+      out[kept] = {left_[i], static_cast<std::int32_t>(i)};
+      kept += static_cast<std::size_t>((left_[i] < beyond) | (left_[i] < bound_[i]));
+      beyond = std::min(beyond, left_[i]);
+    }
+    beyond = std::numeric_limits<int>::min();
+    for (std::size_t i = 0; i < lines; ++i) bound_[i] = beyond, beyond = std::max(beyond, right_[i]);
+    beyond = std::numeric_limits<int>::min();
+    for (std::size_t i = lines; i-- > 0;) {
+      out[kept] = {right_[i], static_cast<std::int32_t>(i)};
+      kept += static_cast<std::size_t>((right_[i] > beyond) | (right_[i] > bound_[i]));
+      beyond = std::max(beyond, right_[i]);
+    }
+    points_.resize(kept);
+  }
+
+  std::vector<std::int32_t> left_, right_;  // corner offsets per line
+  std::vector<std::int32_t> bound_;         // the extreme offset on the far side of each line
+  std::vector<CornerOffset> points_;        // candidates without the pivot
+  std::vector<CornerOffset> scan_;          // the scan's stack
+};
 
 }  // namespace
 
@@ -63,7 +169,7 @@ Signature hull_signature(const std::vector<Point2>& hull, Point2 center) {
   // With the centre inside, every ray is met once in O(72 + n), without angles.
   auto rel = [&](std::size_t i) { return Point2{hull[i].x - center.x, hull[i].y - center.y}; };
   auto cross = [](double ax, double ay, double bx, double by) { return ax * by - ay * bx; };
-  auto prev = [n](std::size_t i) { return (i + n - 1) % n; };
+  auto prev = [n](std::size_t i) { return i == 0 ? n - 1 : i - 1; };  // no division in the walk
   // The starting edge holds the ray at 0 degrees (direction +x): its start is at or
   // before the ray and its end after it.
   std::size_t start = 0;
@@ -93,21 +199,9 @@ Signature hull_signature(const std::vector<Point2>& hull, Point2 center) {
 }
 
 void simplify_regions(Segmentation& segmentation) {
-  std::vector<Point2> corners;
+  CornerHull corner_hull;
   for (Region& r : segmentation.regions) {
-    // The hull of the region's area is the hull of the outer corners of each row's
-    // end pixels. Where two rows meet, only the outermost corner on each side of
-    // the shared line can be a hull vertex: two candidates per line, not four.
-    corners.clear();
-    const std::vector<RowExtent>& rows = r.rows;
-    for (std::size_t i = 0; i <= rows.size(); ++i) {
-      const RowExtent& above = rows[i == 0 ? 0 : i - 1];
-      const RowExtent& below = rows[i == rows.size() ? i - 1 : i];
-      const double y = (i == rows.size() ? above.y : below.y) - 0.5 + (i == rows.size() ? 1.0 : 0.0);
-      corners.push_back({std::min(above.x0, below.x0) - 0.5, y});
-      corners.push_back({std::max(above.x1, below.x1) + 0.5, y});
-    }
-    r.hull = graham_scan(corners);
+    corner_hull.build(r.rows, r.hull);
     r.signature = hull_signature(r.hull, r.centroid);
   }
 }
