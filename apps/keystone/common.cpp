@@ -35,7 +35,7 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--max-dy", max_dy, "robot preset: largest vertical offset between matched centroids, pixels")
       ->capture_default_str();
   cmd.add_flag("--no-color-correction", no_color_correction, "skip stage 1");
-  tune<std::vector<int>>(cmd, "--thresholds", "colour thresholds, one segmentation each (default 6,10,16)",
+  tune<std::vector<int>>(cmd, "--thresholds", "colour thresholds, one segmentation each (default 4,7,12)",
                                     [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.color_thresholds = v; });
   tune<int>(cmd, "--min-area", "smallest region kept, pixels (default 30)",
                        [](RegionStereoParams& p, const int& v) { p.growing.min_area = v; });

@@ -52,7 +52,7 @@ struct Segmentation {
 struct RegionGrowingParams {
   // One segmentation per threshold: a pixel joins a region while none of its
   // channels differs from the region's running mean colour by more than this.
-  std::vector<int> color_thresholds = {6, 10, 16};
+  std::vector<int> color_thresholds = {4, 7, 12};
   // Regions smaller than this carry too little shape to match: dropped.
   int min_area = 30;
   // Regions covering more than this fraction of the image (walls, floor, sky)
