@@ -39,6 +39,7 @@ target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE P
 file(GLOB KEYSTONE_APP_SOURCES CONFIGURE_DEPENDS apps/keystone/*.cpp)
 add_executable(keystone ${KEYSTONE_APP_SOURCES})
 target_link_libraries(keystone PRIVATE keystone_lib CLI11::CLI11)
+target_compile_definitions(keystone PRIVATE KEYSTONE_VERSION="${PROJECT_VERSION}")
 
 if(KEYSTONE_BUILD_TESTS)
   enable_testing()

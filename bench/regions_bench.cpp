@@ -79,17 +79,6 @@ int total_regions(const std::vector<keystone::Segmentation>& segmentations) {
   return n;
 }
 
-// The number of matches in one match_regions() result, whether it is the match list
-// itself or a struct holding it in .matches (the API has had both forms).
-template <typename Matches>
-std::size_t match_count(const Matches& m) {
-  if constexpr (requires { m.matches.size(); }) {
-    return m.matches.size();
-  } else {
-    return m.size();
-  }
-}
-
 // Runs stages 1-5 exactly as region_stereo(paper()) does and keeps every intermediate.
 const StageData& stage_data(const StereoInput& in) {
   static std::map<std::pair<int, int>, StageData> cache;
@@ -232,7 +221,7 @@ void bm_match(benchmark::State& state, Size size, keystone::RegionMatcher matche
     matches = 0;
     for (std::size_t k = 0; k < d->left.size(); ++k) {
       auto m = keystone::match_regions(d->left[k], d->right[k], matcher, constraints);
-      matches += match_count(m);
+      matches += m.matches.size();
       benchmark::DoNotOptimize(m);
     }
   }
@@ -258,7 +247,7 @@ void bm_pipeline(benchmark::State& state, Size size, keystone::RegionStereoParam
     benchmark::DoNotOptimize(result);
   }
   std::size_t matches = 0;
-  for (const auto& m : result.matches) matches += match_count(m);
+  for (const auto& m : result.matches) matches += m.matches.size();
   state.counters["regions_left"] = total_regions(result.left);
   state.counters["matches"] = static_cast<double>(matches);
   state.counters["best_matches"] = static_cast<double>(result.best_matches().size());

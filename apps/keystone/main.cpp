@@ -6,7 +6,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"Keystone: stereo perception for small mobile robots"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "keystone 0.1.0");
+  app.set_version_flag("--version", "keystone " KEYSTONE_VERSION);
   keystone::cli::add_regions_command(app);
   keystone::cli::add_demo_command(app);
   keystone::cli::add_eval_command(app);
