@@ -157,10 +157,13 @@ std::vector<LineSegment> segment(const Gradients& g, const Image<Gray8>& ridge, 
   for (const Pixel p : seeds) ordered[start[bin(p)]++] = p;
   seeds.swap(ordered);
   const double min_cos = std::cos(params.angle_tolerance);
-  auto unit = [&](int x, int y) {
-    const double m = g.magnitude(x, y);
-    return Point2{g.gx(x, y) / m, g.gy(x, y) / m};
-  };
+  // Unit gradient directions, computed once per thinned pixel.
+  Image<float> ux(w, h, 0.0f), uy(w, h, 0.0f);
+  for (const Pixel p : seeds) {
+    const float m = g.magnitude(p.x, p.y);
+    ux(p.x, p.y) = g.gx(p.x, p.y) / m;
+    uy(p.x, p.y) = g.gy(p.x, p.y) / m;
+  }
   Image<std::uint8_t> used(w, h, 0);
   std::vector<LineSegment> out;
   std::vector<Pixel> region, stack;
@@ -174,16 +177,15 @@ std::vector<LineSegment> segment(const Gradients& g, const Image<Gray8>& ridge, 
       const Pixel p = stack.back();
       stack.pop_back();
       region.push_back(p);
-      const Point2 u = unit(p.x, p.y);
-      sum.x += u.x, sum.y += u.y;
-      const double norm = std::hypot(sum.x, sum.y);
-      const Point2 mean{sum.x / norm, sum.y / norm};
+      sum.x += ux(p.x, p.y), sum.y += uy(p.x, p.y);
+      // Compared against the mean direction times its length: no division per pixel.
+      const double limit = min_cos * std::sqrt(sum.x * sum.x + sum.y * sum.y);
+      // Thinned pixels keep a one-pixel margin (see thin()), so neighbours are inside.
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dx = -1; dx <= 1; ++dx) {
           const int x = p.x + dx, y = p.y + dy;
-          if (!ridge.contains(x, y) || ridge(x, y) == 0 || used(x, y) != 0) continue;
-          const Point2 v = unit(x, y);
-          if (v.x * mean.x + v.y * mean.y < min_cos) continue;
+          if (ridge(x, y) == 0 || used(x, y) != 0) continue;
+          if (ux(x, y) * sum.x + uy(x, y) * sum.y < limit) continue;
           used(x, y) = 1;
           stack.push_back({x, y});
         }
