@@ -28,6 +28,18 @@ struct RayTable {
 };
 const RayTable kRays;
 
+// The scan of Graham's algorithm over points sorted by angle around the first one
+// (the pivot): a point that makes no counter-clockwise turn with the two before it
+// is dropped. Shared by graham_scan() and the integer corner hull below.
+template <typename P>
+void scan_sorted(const std::vector<P>& sorted, std::vector<P>& hull) {
+  hull.clear();
+  for (const P& p : sorted) {
+    while (hull.size() >= 2 && turn(hull[hull.size() - 2], hull.back(), p) >= 0) hull.pop_back();
+    hull.push_back(p);
+  }
+}
+
 // A pixel corner as its offset from the region's pivot corner. Corners sit on one
 // half-integer lattice, so the offsets are integers and every turn and distance of
 // the scan is exact: the same signs the double arithmetic of graham_scan() gives,
@@ -61,22 +73,14 @@ class CornerHull {
     collect(rows);
     // The points are distinct and within half a turn of the pivot, so the order is
     // total and any sort gives the one graham_scan() sorts into.
-    std::sort(points_.begin(), points_.end(), AngularOrder{});
-    // The scan's stack never outgrows the points and the pivot.
-    scan_.resize(points_.size() + 1);
-    CornerOffset* const stack = scan_.data();
-    std::size_t size = 0;
-    stack[size++] = {0, 0};
-    for (const CornerOffset& p : points_) {
-      while (size >= 2 && turn(stack[size - 2], stack[size - 1], p) >= 0) --size;
-      stack[size++] = p;
-    }
+    std::sort(points_.begin() + 1, points_.end(), AngularOrder{});
+    scan_sorted(points_, scan_);
     // The pivot sits on half-integers and the offsets are small integers: the
     // corners come back exactly.
     const Point2 pivot{rows.front().x0 - 0.5, rows.front().y - 0.5};
-    hull.resize(size);
-    for (std::size_t i = 0; i < size; ++i) {
-      hull[i] = {pivot.x + static_cast<double>(stack[i].x), pivot.y + static_cast<double>(stack[i].y)};
+    hull.resize(scan_.size());
+    for (std::size_t i = 0; i < scan_.size(); ++i) {
+      hull[i] = {pivot.x + static_cast<double>(scan_[i].x), pivot.y + static_cast<double>(scan_[i].y)};
     }
   }
 
@@ -103,9 +107,10 @@ class CornerHull {
     }
     // Every candidate is written, and kept by advancing past it: no branch to
     // mispredict on which survive.
-    points_.resize(2 * lines - 1);
+    points_.resize(2 * lines);
     CornerOffset* const out = points_.data();
-    std::size_t kept = 0;
+    out[0] = {0, 0};  // the pivot
+    std::size_t kept = 1;
     // Left side top to bottom, then right side bottom to top.
     int beyond = std::numeric_limits<int>::max();
     for (std::size_t i = lines; i-- > 1;) bound_[i] = beyond, beyond = std::min(beyond, left_[i]);
@@ -128,7 +133,7 @@ class CornerHull {
 
   std::vector<std::int32_t> left_, right_;  // corner offsets per line
   std::vector<std::int32_t> bound_;         // the extreme offset on the far side of each line
-  std::vector<CornerOffset> points_;        // candidates without the pivot
+  std::vector<CornerOffset> points_;        // the pivot, then the candidates
   std::vector<CornerOffset> scan_;          // the scan's stack
 };
 
@@ -150,10 +155,7 @@ std::vector<Point2> graham_scan(std::vector<Point2> points) {
   });
   std::vector<Point2> hull;
   hull.reserve(points.size());
-  for (const Point2& p : points) {
-    while (hull.size() >= 2 && turn(hull[hull.size() - 2], hull.back(), p) >= 0) hull.pop_back();
-    hull.push_back(p);
-  }
+  scan_sorted(points, hull);
   // Duplicates of the pivot survive as a second point when nothing else does.
   if (hull.size() == 2 && hull[0] == hull[1]) hull.pop_back();
   return hull;
