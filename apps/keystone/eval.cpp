@@ -32,10 +32,12 @@ nlohmann::json evaluate_regions(const std::vector<SceneRef>& scenes, const std::
     nlohmann::json rows = nlohmann::json::array();
     int matches = 0, evaluated = 0, correct = 0, fewest = std::numeric_limits<int>::max();
     double time_ms = 0;
-    std::printf("%-8s %-9s %-34s %7s %9s %8s %9s\n", "preset", "matcher", "scene", "matches", "within2", "fraction", "ms");
+    std::printf("%-8s %-9s %-34s %7s %9s %8s %9s %8s %6s\n", "preset", "matcher", "scene", "matches", "within2", "fraction",
+                "ms", "density", "bad2");
     for (const StereoScene& s : loaded) {
       const RegionStereoResult result = region_stereo(s.left, s.right, params);
       const RegionMatchAccuracy acc = evaluate_region_matches(result, s.disparity);
+      const DisparityMetrics dense = evaluate_disparity(sparse_disparity(result), s.disparity, s.evaluated);
       rows.push_back({{"scene", s.ref.name},
                       {"width", s.left.width()},
                       {"height", s.left.height()},
@@ -44,10 +46,16 @@ nlohmann::json evaluate_regions(const std::vector<SceneRef>& scenes, const std::
                       {"correct", acc.correct},
                       {"fraction", acc.fraction()},
                       {"segmentation", result.best_segmentation},
+                      {"density", dense.density},
+                      {"bad1", dense.bad1},
+                      {"bad2", dense.bad2},
+                      {"bad4", dense.bad4},
+                      {"mae", dense.mae},
                       {"total_ms", result.timing.total},
                       {"matching_ms", result.timing.matching}});
-      std::printf("%-8s %-9s %-34s %7d %9d %7.1f%% %9.2f\n", v.preset.c_str(), v.matcher.c_str(), s.ref.name.c_str(),
-                  acc.matches, acc.correct, 100 * acc.fraction(), result.timing.total);
+      std::printf("%-8s %-9s %-34s %7d %9d %7.1f%% %9.2f %7.1f%% %5.1f%%\n", v.preset.c_str(), v.matcher.c_str(),
+                  s.ref.name.c_str(), acc.matches, acc.correct, 100 * acc.fraction(), result.timing.total,
+                  100 * dense.density, 100 * dense.bad2);
       matches += acc.matches, evaluated += acc.evaluated, correct += acc.correct;
       fewest = std::min(fewest, acc.matches);
       time_ms += result.timing.total;

@@ -1,6 +1,7 @@
 // Accuracy against ground truth.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "keystone/image.hpp"
@@ -22,6 +23,18 @@ struct RegionMatchAccuracy {
 // A match is correct when |disparity - median ground truth in its left hull| <= tolerance.
 RegionMatchAccuracy evaluate_region_matches(const RegionStereoResult& result, ImageView<const GrayF> ground_truth,
                                             double tolerance = 2.0);
+
+// Dense-map metrics in the Middlebury style, over the pixels a mask marks
+// (non-occluded with known ground truth, as StereoScene::evaluated): density is
+// the share of those pixels the method gave a finite disparity; bad-N is the share
+// of the estimated ones off by more than N px; mae their mean absolute error.
+struct DisparityMetrics {
+  std::int64_t evaluated = 0;  // pixels in the mask
+  std::int64_t estimated = 0;  // of those, pixels with a finite estimate
+  double density = 0, bad1 = 0, bad2 = 0, bad4 = 0, mae = 0;
+};
+DisparityMetrics evaluate_disparity(ImageView<const GrayF> estimate, ImageView<const GrayF> ground_truth,
+                                    ImageView<const Gray8> evaluated);
 
 // How well the right image's colours agree with the left's: the mean absolute
 // difference over r, g, b between each evaluated left pixel and the right pixel

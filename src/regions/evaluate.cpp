@@ -55,29 +55,4 @@ RegionMatchAccuracy evaluate_region_matches(const RegionStereoResult& result, Im
   return acc;
 }
 
-double photometric_error(ImageView<const Rgb8> left, ImageView<const Rgb8> right, ImageView<const GrayF> disparity,
-                         ImageView<const Gray8> evaluated) {
-  require(left.width() == right.width() && left.height() == right.height() && disparity.width() == left.width() &&
-              disparity.height() == left.height() && evaluated.width() == left.width() &&
-              evaluated.height() == left.height(),
-          "evaluation: images, ground truth and mask differ in size");
-  double total = 0;
-  std::int64_t count = 0;
-  for (int y = 0; y < left.height(); ++y) {
-    for (int x = 0; x < left.width(); ++x) {
-      const float d = disparity(x, y);
-      if (evaluated(x, y) == 0 || !std::isfinite(d)) continue;
-      const double xr = x - static_cast<double>(d);
-      if (!(xr >= 0 && xr < right.width() - 1)) continue;  // also keeps the cast below defined
-      const int x0 = static_cast<int>(xr);
-      const double f = xr - x0;
-      const Rgb8 a = right(x0, y), b = right(x0 + 1, y), l = left(x, y);
-      total += std::abs(l.r - ((1 - f) * a.r + f * b.r)) + std::abs(l.g - ((1 - f) * a.g + f * b.g)) +
-               std::abs(l.b - ((1 - f) * a.b + f * b.b));
-      ++count;
-    }
-  }
-  return count > 0 ? total / (3.0 * static_cast<double>(count)) : 0.0;
-}
-
 }  // namespace keystone
