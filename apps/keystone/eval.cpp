@@ -134,10 +134,6 @@ void add_eval_command(CLI::App& app) {
   cmd->callback([args] {
     if (!args->json.empty()) check_output_path(args->json);
     const fs::path root = (args->data.empty() ? data_root() : fs::path(args->data)) / "middlebury";
-    for (const std::string& layout : args->layouts) {
-      require(std::find(kMiddleburyLayouts.begin(), kMiddleburyLayouts.end(), layout) != kMiddleburyLayouts.end(),
-              "eval: unknown layout '" + layout + "' (known: v2, 2001, 2003, 2005-2006-third, 2014-quarter)");
-    }
     std::vector<SceneRef> scenes = find_middlebury_scenes(root, args->layouts);
     for (const std::string& name : args->scenes) {
       require(std::any_of(scenes.begin(), scenes.end(), [&](const SceneRef& s) { return s.name == name; }),

@@ -43,7 +43,8 @@ struct StereoScene {
 };
 
 // Every scene found under middlebury_root (the folder holding v2/, 2014-quarter/, ...),
-// optionally only those whose layout is listed, sorted by name.
+// optionally only those whose layout is listed, sorted by name. An unknown layout
+// name is an InputError.
 std::vector<SceneRef> find_middlebury_scenes(const std::filesystem::path& middlebury_root,
                                              const std::vector<std::string>& layouts = {});
 StereoScene load_scene(const SceneRef& ref);

@@ -32,6 +32,7 @@ constexpr Layout kLayouts[] = {
     {"2005-2006-third", "view1.png", "view5.png"},
     {"2014-quarter", "im0.png", "im1.png"},
 };
+static_assert(std::size(kLayouts) == kMiddleburyLayouts.size(), "one file layout per name in kMiddleburyLayouts");
 
 // 8-bit ground truth: disparity = value / scale, 0 = unknown.
 Image<GrayF> scaled_disparity(const fs::path& path, double scale) {
@@ -56,6 +57,12 @@ double v2_scale(const fs::path& folder) {
 std::vector<SceneRef> find_middlebury_scenes(const fs::path& root, const std::vector<std::string>& layouts) {
   std::error_code ec;
   require(fs::is_directory(root, ec), root.string() + ": no such data folder");
+  std::string known;
+  for (const Layout& layout : kLayouts) known += (known.empty() ? "" : ", ") + std::string(layout.name);
+  for (const std::string& name : layouts) {
+    require(std::any_of(std::begin(kLayouts), std::end(kLayouts), [&](const Layout& l) { return name == l.name; }),
+            "unknown Middlebury layout '" + name + "' (known: " + known + ")");
+  }
   std::vector<SceneRef> scenes;
   for (const Layout& layout : kLayouts) {
     if (!layouts.empty() && std::find(layouts.begin(), layouts.end(), layout.name) == layouts.end()) continue;
