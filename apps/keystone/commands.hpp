@@ -10,6 +10,7 @@
 #include <string>
 
 #include "keystone/io.hpp"
+#include "keystone/line_stereo.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/regions.hpp"
 
@@ -19,6 +20,7 @@ void add_regions_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_lines_command(CLI::App& app);
+void add_stereo_command(CLI::App& app);
 
 // Region pipeline options shared by regions, demo and eval. A tuning option given
 // on the command line overrides the preset's value; validate() then checks it.
@@ -39,6 +41,19 @@ struct RegionOptions {
 
   // Applies the options that were given to parameters built from the preset.
   std::vector<std::function<void(RegionStereoParams&)>> overrides_;
+};
+
+// Line stereo options shared by stereo and eval. Commands that already have
+// --max-disparity and --max-dy (eval, through RegionOptions) add the others only.
+struct LineStereoOptions {
+  LineStereoParams params;
+
+  void add_to(CLI::App& cmd, bool with_range = true);
+  // The parameters, validated, with angles given in degrees converted.
+  LineStereoParams validated() const;
+
+ private:
+  double min_angle_degrees_ = 0;
 };
 
 // Refuses an output path whose folder does not exist or is not writable, so that a

@@ -100,6 +100,70 @@ nlohmann::json evaluate_color(const std::vector<SceneRef>& scenes, const RegionO
           {"scenes", std::move(rows)}};
 }
 
+// The search range eval gives a scene: its largest ground-truth disparity rounded
+// up to a multiple of 16, as StereoBM needs, so that every method searches alike.
+double scene_disparity_range(const StereoScene& s) {
+  float largest = 0;
+  for (std::size_t i = 0; i < s.disparity.size(); ++i) {
+    if (std::isfinite(s.disparity.data()[i])) largest = std::max(largest, s.disparity.data()[i]);
+  }
+  return 16 * std::ceil(std::max(largest, 1.0f) / 16);
+}
+
+// The line matcher's semi-dense map against ground truth, scene by scene and pooled
+// over all pixels of all scenes.
+nlohmann::json evaluate_lines(const std::vector<SceneRef>& scenes, const LineStereoParams& base,
+                              bool max_disparity_given) {
+  nlohmann::json rows = nlohmann::json::array();
+  DisparityMetrics pooled;
+  double bad[3] = {0, 0, 0}, abs_error = 0, time_ms = 0;
+  std::printf("%-34s %6s %6s %8s %6s %6s %6s %6s %8s\n", "scene", "range", "dy", "density", "bad1", "bad2", "bad4", "mae",
+              "ms");
+  for (const SceneRef& ref : scenes) {
+    const StereoScene s = load_scene(ref);
+    LineStereoParams params = base;
+    if (!max_disparity_given) params.max_disparity = scene_disparity_range(s);
+    const LineStereoResult result = line_stereo(to_gray(s.left), to_gray(s.right), params);
+    const DisparityMetrics m = evaluate_disparity(result.disparity, s.disparity, s.evaluated);
+    rows.push_back({{"scene", ref.name},
+                    {"width", s.left.width()},
+                    {"height", s.left.height()},
+                    {"max_disparity", params.max_disparity},
+                    {"dy", result.dy},
+                    {"matches", result.matches.size()},
+                    {"evaluated", m.evaluated},
+                    {"estimated", m.estimated},
+                    {"density", m.density},
+                    {"bad1", m.bad1},
+                    {"bad2", m.bad2},
+                    {"bad4", m.bad4},
+                    {"mae", m.mae},
+                    {"total_ms", result.timing.total}});
+    std::printf("%-34s %6.0f %6.2f %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %8.2f\n", ref.name.c_str(), params.max_disparity,
+                result.dy, 100 * m.density, 100 * m.bad1, 100 * m.bad2, 100 * m.bad4, m.mae, result.timing.total);
+    pooled.evaluated += m.evaluated, pooled.estimated += m.estimated;
+    const auto n = static_cast<double>(m.estimated);
+    bad[0] += m.bad1 * n, bad[1] += m.bad2 * n, bad[2] += m.bad4 * n, abs_error += m.mae * n;
+    time_ms += result.timing.total;
+  }
+  const auto n = static_cast<double>(std::max<std::int64_t>(pooled.estimated, 1));
+  pooled.density = pooled.evaluated > 0 ? static_cast<double>(pooled.estimated) / pooled.evaluated : 0.0;
+  pooled.bad1 = bad[0] / n, pooled.bad2 = bad[1] / n, pooled.bad4 = bad[2] / n, pooled.mae = abs_error / n;
+  std::printf("%-34s %6s %6s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %8.2f\n", "ALL (pooled pixels)", "", "",
+              100 * pooled.density, 100 * pooled.bad1, 100 * pooled.bad2, 100 * pooled.bad4, pooled.mae, time_ms);
+  return {{"method", "lines"},
+          {"scenes", std::move(rows)},
+          {"overall",
+           {{"evaluated", pooled.evaluated},
+            {"estimated", pooled.estimated},
+            {"density", pooled.density},
+            {"bad1", pooled.bad1},
+            {"bad2", pooled.bad2},
+            {"bad4", pooled.bad4},
+            {"mae", pooled.mae},
+            {"total_ms", time_ms}}}};
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
@@ -112,12 +176,14 @@ void add_eval_command(CLI::App& app) {
     std::string presets = "both";
     std::string matchers = "signature";
     RegionOptions options;
+    LineStereoOptions line_options;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("eval", "Measure a method against ground truth on the Middlebury data sets");
   cmd->add_option("--method", args->method,
-                  "regions: match accuracy of the region pipeline; color: photometric effect of colour correction")
-      ->check(CLI::IsMember({"regions", "color"}))
+                  "regions: match accuracy of the region pipeline; lines: the line matcher's semi-dense map; "
+                  "color: photometric effect of colour correction")
+      ->check(CLI::IsMember({"regions", "lines", "color"}))
       ->capture_default_str();
   cmd->add_option("--data", args->data, "data root holding middlebury/ (default: $KEYSTONE_DATA or ../shared/data)");
   cmd->add_option("--layouts", args->layouts, "Middlebury layouts: v2 2001 2003 2005-2006-third 2014-quarter")
@@ -131,7 +197,9 @@ void add_eval_command(CLI::App& app) {
       ->check(CLI::IsMember({"signature", "pixels", "both"}))
       ->capture_default_str();
   args->options.add_to(*cmd);
-  cmd->callback([args] {
+  args->line_options.add_to(*cmd, false);
+  const CLI::Option* max_disparity = cmd->get_option("--max-disparity");
+  cmd->callback([args, max_disparity] {
     if (!args->json.empty()) check_output_path(args->json);
     const fs::path root = (args->data.empty() ? data_root() : fs::path(args->data)) / "middlebury";
     std::vector<SceneRef> scenes = find_middlebury_scenes(root, args->layouts);
@@ -147,6 +215,16 @@ void add_eval_command(CLI::App& app) {
     require(!scenes.empty(), root.string() + ": no scenes found for the chosen layouts");
     if (args->method == "color") {
       const nlohmann::json report = evaluate_color(scenes, args->options);
+      if (!args->json.empty()) write_text_atomically(args->json, report.dump(2) + "\n");
+      return;
+    }
+    if (args->method == "lines") {
+      // --max-disparity and --max-dy are the region options'; without --max-disparity
+      // each scene is searched over its own range.
+      LineStereoOptions line_options = args->line_options;
+      line_options.params.max_disparity = args->options.max_disparity;
+      line_options.params.max_dy = static_cast<int>(std::lround(args->options.max_dy));
+      const nlohmann::json report = evaluate_lines(scenes, line_options.validated(), max_disparity->count() > 0);
       if (!args->json.empty()) write_text_atomically(args->json, report.dump(2) + "\n");
       return;
     }

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   keystone::cli::add_demo_command(app);
   keystone::cli::add_eval_command(app);
   keystone::cli::add_lines_command(app);
+  keystone::cli::add_stereo_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,100 @@
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "commands.hpp"
+#include "keystone/draw.hpp"
+#include "keystone/error.hpp"
+#include "keystone/io.hpp"
+#include "keystone/line_stereo.hpp"
+#include "keystone/report.hpp"
+
+namespace keystone::cli {
+
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180;
+
+// Matched left segments drawn over the left image, coloured by disparity from
+// blue (near zero) to red (the top of the range).
+Image<Rgb8> draw_disparity_overlay(ImageView<const Gray8> left, const LineStereoResult& result, double max_disparity) {
+  Image<Rgb8> canvas = to_rgb(left);
+  for (const LineMatch& m : result.matches) {
+    const double t = std::clamp(0.5 * (m.disparity_top + m.disparity_bottom) / max_disparity, 0.0, 1.0);
+    const Rgb8 color{static_cast<std::uint8_t>(255 * t), static_cast<std::uint8_t>(255 * (1 - std::abs(2 * t - 1))),
+                     static_cast<std::uint8_t>(255 * (1 - t))};
+    draw_line(canvas, m.left_top.x, m.left_top.y, m.left_bottom.x, m.left_bottom.y, color);
+  }
+  return canvas;
+}
+
+}  // namespace
+
+void LineStereoOptions::add_to(CLI::App& cmd, bool with_range) {
+  if (with_range) {
+    cmd.add_option("--max-disparity", params.max_disparity, "largest disparity searched, px")->capture_default_str();
+    cmd.add_option("--max-dy", params.max_dy, "shake tolerance: vertical offset searched within +-P px (0: rectified)")
+        ->capture_default_str();
+  }
+  cmd.add_option("--min-disparity", params.min_disparity, "smallest disparity searched, px")->capture_default_str();
+  min_angle_degrees_ = params.min_angle / kDegree;
+  cmd.add_option("--min-angle", min_angle_degrees_, "segments closer to horizontal than this are not matched, degrees")
+      ->capture_default_str();
+  cmd.add_option("--occlusion-cost", params.occlusion_cost, "cost of leaving a segment unpaired, gray levels")
+      ->capture_default_str();
+  cmd.add_option("--min-votes", params.min_votes, "scanlines that must agree on a pair")->capture_default_str();
+  cmd.add_option("--band-height", params.band_height, "rows between matching scanlines")->capture_default_str();
+  cmd.add_option("--paint-width", params.paint_width, "map pixels painted beside a matched segment")
+      ->capture_default_str();
+  cmd.add_option("--min-gradient", params.lines.min_gradient, "weakest edge kept, gray levels")->capture_default_str();
+  cmd.add_option("--min-length", params.lines.min_length, "shortest segment kept, px")->capture_default_str();
+}
+
+LineStereoParams LineStereoOptions::validated() const {
+  LineStereoParams p = params;
+  p.min_angle = min_angle_degrees_ * kDegree;
+  p.validate();
+  return p;
+}
+
+void add_stereo_command(CLI::App& app) {
+  struct Args {
+    std::string left, right, method = "lines", disparity, json, confidence, overlay;
+    LineStereoOptions options;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("stereo", "Semi-dense stereo: line segments matched by dynamic programming");
+  cmd->add_option("LEFT", args->left, "left image (PNG, JPEG, PPM/PGM); colour is converted to gray")->required();
+  cmd->add_option("RIGHT", args->right, "right image, same size as LEFT")->required();
+  cmd->add_option("--method", args->method, "stereo method")->check(CLI::IsMember({"lines"}))->capture_default_str();
+  cmd->add_option("--disparity", args->disparity, "write the disparity map here (PFM, Middlebury convention, +inf = unknown)");
+  cmd->add_option("--json", args->json, "write the matched segments as JSON here (default: standard output)");
+  cmd->add_option("--confidence", args->confidence, "write the per-pixel confidence here (PFM, 0 = unknown)");
+  cmd->add_option("--overlay", args->overlay, "write the matched segments over the left image here (PNG)");
+  args->options.add_to(*cmd);
+  cmd->callback([args] {
+    const LineStereoParams params = args->options.validated();
+    for (const std::string* path : {&args->disparity, &args->json, &args->confidence, &args->overlay}) {
+      if (!path->empty()) check_output_path(*path);
+    }
+    const Image<Gray8> left = read_gray8(args->left);
+    const Image<Gray8> right = read_gray8(args->right);
+    require(left.width() == right.width() && left.height() == right.height(),
+            args->left + " and " + args->right + ": the images differ in size (" + std::to_string(left.width()) + "x" +
+                std::to_string(left.height()) + " and " + std::to_string(right.width()) + "x" +
+                std::to_string(right.height()) + ")");
+    const LineStereoResult result = line_stereo(left, right, params);
+    std::vector<OutputFile> files;
+    if (!args->disparity.empty()) files.push_back({args->disparity, encode_pfm(result.disparity)});
+    if (!args->confidence.empty()) files.push_back({args->confidence, encode_pfm(result.confidence)});
+    if (!args->overlay.empty()) {
+      files.push_back({args->overlay, encode_png(draw_disparity_overlay(left, result, params.max_disparity))});
+    }
+    const std::string json = line_stereo_report(result).dump() + "\n";
+    if (!args->json.empty()) files.push_back(text_file(args->json, json));
+    write_files_atomically(files);
+    if (args->json.empty()) print_to_stdout(json);
+  });
+}
+
+}  // namespace keystone::cli

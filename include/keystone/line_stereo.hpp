@@ -1,0 +1,104 @@
+// Semi-dense stereo from line segments (McKinnon & Baltes 2008): segments are
+// extracted in both views and matched band by band with dynamic programming.
+//
+// One frame goes through:
+//   1. extract_lines() on each view,
+//   2. the shake estimate: the vertical offset dy (left y - right y) that best
+//      aligns the two views' row profiles, searched within +-max_dy px, so cheap
+//      cameras that shake need no fixed epipolar lines,
+//   3. per horizontal band (a scanline every band_height rows), the segments
+//      crossing it, ordered by x, each described by the mean gray level of small
+//      boxes on its two sides (integral images), its direction and strength;
+//      dynamic programming pairs left and right crossings in order (the ordering
+//      constraint), paying the descriptor distance for a pair and occlusion_cost
+//      for each crossing left unpaired,
+//   4. each left segment takes the right segment it was paired with in most
+//      bands, when that choice is mutual; the pair is matched over the rows where
+//      both segments exist (segments that overlap only partly still match),
+//   5. the semi-dense map: disparity along every matched segment, and a few pixels
+//      onto the side whose gray levels agreed, unknown (+inf) elsewhere.
+//
+// Segments within min_angle of horizontal are not matched: their crossing with
+// a row slides along them, so their disparity is ill-determined.
+#pragma once
+
+#include <numbers>
+#include <vector>
+
+#include "keystone/image.hpp"
+#include "keystone/lines.hpp"
+
+namespace keystone {
+
+struct LineStereoParams {
+  LineParams lines;
+  // Disparity search range, px (left x - right x).
+  double min_disparity = 0;
+  double max_disparity = 64;
+  // Shake tolerance: the vertical offset between the views is searched within
+  // +-max_dy px (0: the pair is taken as rectified).
+  int max_dy = 4;
+  // Segments closer than this to horizontal are not matched (radians).
+  double min_angle = 20.0 * std::numbers::pi / 180;
+  // Rows between two matching scanlines; each scanline votes for its pairs.
+  int band_height = 2;
+  // Side boxes: side_width px wide, 2 side_half_height + 1 rows tall, starting
+  // side_gap px (measured across the segment) away from it, clear of the edge's blur.
+  int side_width = 4;
+  int side_half_height = 1;
+  double side_gap = 1.5;
+  // Directions of paired segments differ by at most this (radians); the direction
+  // carries the polarity (see LineSegment), so opposite edges never pair.
+  double max_angle_difference = 10.0 * std::numbers::pi / 180;
+  // Cost of a pair: the smaller side difference plus other_side_weight times the
+  // larger (at an occluding edge only the foreground side agrees), in gray
+  // levels, plus angle_weight per degree of direction difference.
+  double other_side_weight = 0.25;
+  double angle_weight = 0.5;
+  // Cost of leaving a crossing unpaired. A pair is worth making when it costs
+  // less than two unpaired crossings.
+  double occlusion_cost = 10;
+  // A segment pair needs this many scanline votes to be reported.
+  int min_votes = 2;
+  // Pixels painted onto the agreeing side of a matched segment, beyond the
+  // segment's own pixel.
+  int paint_width = 1;
+
+  void validate() const;
+};
+
+// A matched pair over the rows both segments span (left image rows y_top..y_bottom).
+// Along a straight segment the disparity is linear in y: disparity_top at y_top,
+// disparity_bottom at y_bottom.
+struct LineMatch {
+  int left = 0, right = 0;  // indices into LineStereoResult::left / right segments
+  Point2 left_top, left_bottom;    // the matched part of the left segment
+  Point2 right_top, right_bottom;  // and of the right one
+  double disparity_top = 0, disparity_bottom = 0;
+  int votes = 0;          // scanlines that paired the two
+  double cost = 0;        // mean pair cost over those scanlines, gray levels
+  double confidence = 0;  // in (0, 1]: share of the common scanlines that voted, discounted by the cost
+};
+
+struct LineStereoTiming {
+  double lines = 0, shake = 0, matching = 0, map = 0, total = 0;  // ms
+};
+
+struct LineStereoResult {
+  std::vector<LineSegment> left, right;
+  std::vector<LineMatch> matches;
+  double dy = 0;             // estimated vertical offset, left y - right y, px
+  Image<GrayF> disparity;    // left view, +inf where unknown
+  Image<GrayF> confidence;   // the match's confidence on painted pixels, 0 elsewhere
+  LineStereoTiming timing;
+};
+
+// Estimates the vertical offset (left y - right y) within +-max_dy px by aligning
+// the derivatives of the two views' row-mean profiles, to a tenth of a pixel. Rows
+// are means over the whole width, so horizontal disparity hardly changes them.
+double estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy);
+
+LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
+                             const LineStereoParams& params = {});
+
+}  // namespace keystone

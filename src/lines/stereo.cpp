@@ -1,0 +1,424 @@
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "keystone/error.hpp"
+#include "keystone/integral.hpp"
+#include "keystone/line_stereo.hpp"
+#include "keystone/timing.hpp"
+
+namespace keystone {
+
+void LineStereoParams::validate() const {
+  lines.validate();
+  require(min_disparity >= 0 && max_disparity > min_disparity,
+          "line stereo: the disparity range needs 0 <= min_disparity < max_disparity");
+  require(max_dy >= 0 && max_dy <= 64, "line stereo: max_dy must be in 0..64");
+  require(min_angle >= 0 && min_angle < std::numbers::pi / 2, "line stereo: min_angle must be in [0, pi/2)");
+  require(band_height >= 1, "line stereo: band_height must be at least 1");
+  require(side_width >= 1 && side_half_height >= 0 && side_gap >= 0,
+          "line stereo: side boxes need side_width >= 1, side_half_height >= 0, side_gap >= 0");
+  require(max_angle_difference > 0 && max_angle_difference < std::numbers::pi / 2,
+          "line stereo: max_angle_difference must be in (0, pi/2)");
+  require(other_side_weight >= 0 && angle_weight >= 0, "line stereo: cost weights must be non-negative");
+  require(occlusion_cost > 0, "line stereo: occlusion_cost must be positive");
+  require(min_votes >= 1, "line stereo: min_votes must be at least 1");
+  require(paint_width >= 0, "line stereo: paint_width must be non-negative");
+}
+
+double estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy) {
+  require(left.width() == right.width() && left.height() == right.height(),
+          "line stereo: left and right images differ in size");
+  const int h = left.height();
+  if (max_dy <= 0 || h < 2 * max_dy + 8) return 0;
+  // Derivative of the row means: flat rows say nothing about vertical alignment.
+  auto profile = [](ImageView<const Gray8> image) {
+    std::vector<double> rows(static_cast<std::size_t>(image.height()));
+    for (int y = 0; y < image.height(); ++y) {
+      const Gray8* p = image.row(y);
+      std::uint64_t sum = 0;
+      for (int x = 0; x < image.width(); ++x) sum += p[x];
+      rows[static_cast<std::size_t>(y)] = static_cast<double>(sum) / image.width();
+    }
+    std::vector<double> d(rows.size() - 1);
+    for (std::size_t y = 0; y + 1 < rows.size(); ++y) d[y] = rows[y + 1] - rows[y];
+    return d;
+  };
+  const std::vector<double> l = profile(left), r = profile(right);
+  const int n = static_cast<int>(l.size());
+  // Normalised correlation of l(y) with r(y - s) over the rows both cover.
+  auto correlation = [&](int s) {
+    double sl = 0, sr = 0, sll = 0, srr = 0, slr = 0;
+    int count = 0;
+    for (int y = std::max(max_dy, s); y < std::min(n - max_dy, n + s); ++y) {
+      const double a = l[static_cast<std::size_t>(y)], b = r[static_cast<std::size_t>(y - s)];
+      sl += a, sr += b, sll += a * a, srr += b * b, slr += a * b;
+      ++count;
+    }
+    const double vl = sll - sl * sl / count, vr = srr - sr * sr / count;
+    return vl > 0 && vr > 0 ? (slr - sl * sr / count) / std::sqrt(vl * vr) : -1.0;
+  };
+  std::vector<double> score(static_cast<std::size_t>(2 * max_dy + 1));
+  int best = 0;
+  for (int s = -max_dy; s <= max_dy; ++s) {
+    score[static_cast<std::size_t>(s + max_dy)] = correlation(s);
+    if (score[static_cast<std::size_t>(s + max_dy)] > score[static_cast<std::size_t>(best + max_dy)]) best = s;
+  }
+  if (best == -max_dy || best == max_dy) return best;
+  // A parabola through the peak and its neighbours places it between rows.
+  const double a = score[static_cast<std::size_t>(best + max_dy - 1)];
+  const double b = score[static_cast<std::size_t>(best + max_dy)];
+  const double c = score[static_cast<std::size_t>(best + max_dy + 1)];
+  const double curvature = a - 2 * b + c;
+  return curvature < 0 ? best + 0.5 * (a - c) / curvature : best;
+}
+
+namespace {
+
+// A segment as the matcher sees it: x as a function of y, and how far its side
+// boxes must stand off horizontally to be clear of it.
+struct RowLine {
+  bool usable = false;  // steep enough to cross rows at a well-defined x
+  double y_min = 0, y_max = 0;
+  double x0 = 0, y0 = 0, dxdy = 0;  // x(y) = x0 + (y - y0) dxdy
+  double side_offset = 0;           // horizontal distance from the line to the near edge of a side box
+  double x_at(double y) const { return x0 + (y - y0) * dxdy; }
+};
+
+std::vector<RowLine> row_lines(const std::vector<LineSegment>& segments, const LineStereoParams& p) {
+  std::vector<RowLine> out(segments.size());
+  const double min_sin = std::sin(p.min_angle);
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    const LineSegment& s = segments[i];
+    const double dx = s.p2.x - s.p1.x, dy = s.p2.y - s.p1.y;
+    const double sin_angle = std::abs(dy) / std::max(s.length, 1e-9);
+    RowLine& r = out[i];
+    if (sin_angle < min_sin || std::abs(dy) < 1e-9) continue;
+    r.usable = true;
+    r.y_min = std::min(s.p1.y, s.p2.y), r.y_max = std::max(s.p1.y, s.p2.y);
+    r.x0 = s.p1.x, r.y0 = s.p1.y, r.dxdy = dx / dy;
+    // Clear of the line by side_gap across it, over every row the box spans.
+    r.side_offset = p.side_gap / sin_angle + p.side_half_height * std::abs(r.dxdy);
+  }
+  return out;
+}
+
+// A segment crossing a scanline, with its descriptor there.
+struct Crossing {
+  int segment = 0;
+  double x = 0;
+  float west = 0, east = 0;  // mean gray level of the side boxes
+};
+
+class Describer {
+ public:
+  Describer(ImageView<const Gray8> image, const LineStereoParams& p)
+      : sums_(integral_sum(image)), width_(p.side_width), half_height_(p.side_half_height) {}
+
+  // The crossings of row y (fractional in the right view) by the usable segments
+  // in candidates, sorted by x. Crossings whose side boxes leave the image are skipped.
+  void crossings(double y, const std::vector<int>& candidates, const std::vector<RowLine>& lines,
+                 std::vector<Crossing>& out) const {
+    out.clear();
+    const int row = static_cast<int>(std::lround(y));
+    if (row - half_height_ < 0 || row + half_height_ >= sums_.height()) return;
+    const int rows = 2 * half_height_ + 1;
+    const float norm = 1.0f / static_cast<float>(width_ * rows);
+    for (const int i : candidates) {
+      const RowLine& l = lines[static_cast<std::size_t>(i)];
+      if (y < l.y_min || y > l.y_max) continue;
+      const double x = l.x_at(y);
+      const int west_end = static_cast<int>(std::floor(x - l.side_offset));  // last column of the west box
+      const int east_start = static_cast<int>(std::ceil(x + l.side_offset));
+      if (west_end - width_ + 1 < 0 || east_start + width_ > sums_.width()) continue;
+      const Rect west{west_end - width_ + 1, row - half_height_, width_, rows};
+      const Rect east{east_start, row - half_height_, width_, rows};
+      out.push_back({i, x, static_cast<float>(sums_.box(west)) * norm, static_cast<float>(sums_.box(east)) * norm});
+    }
+    std::sort(out.begin(), out.end(), [](const Crossing& a, const Crossing& b) { return a.x < b.x; });
+  }
+
+ private:
+  IntegralSum sums_;
+  int width_, half_height_;
+};
+
+// The segments that may cross each band's scanline, listed once per band.
+std::vector<std::vector<int>> band_members(const std::vector<RowLine>& lines, int bands, int band_height,
+                                           double shift) {
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(bands));
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (!lines[i].usable) continue;
+    // Scanline k sits at left row k band_height + band_height / 2, right row that minus shift.
+    const auto first = static_cast<int>(std::ceil((lines[i].y_min + shift - band_height / 2) / band_height));
+    const auto last = static_cast<int>(std::floor((lines[i].y_max + shift - band_height / 2) / band_height));
+    for (int k = std::max(first, 0); k <= std::min(last, bands - 1); ++k) {
+      members[static_cast<std::size_t>(k)].push_back(static_cast<int>(i));
+    }
+  }
+  return members;
+}
+
+// One scanline's pairing of a left and a right segment.
+struct Vote {
+  int left = 0, right = 0;
+  double row = 0;  // left row
+  double cost = 0;
+  bool west_agrees = false;  // the west side matched better than the east
+};
+
+// Dynamic programming over two ordered crossing lists. Leaving a crossing
+// unpaired costs occlusion_cost, so an ordered set of pairs costs
+// occlusion_cost (n + m) + sum over pairs of (cost - 2 occlusion_cost): the best
+// alignment is the increasing chain of candidate pairs with the most negative
+// sum. Candidates are few (the disparity range and direction bound them), so the
+// chain is found over them alone, with a prefix-minimum tree over right indices.
+class ScanlineMatcher {
+ public:
+  explicit ScanlineMatcher(const LineStereoParams& p) : p_(p) {}
+
+  void match(const std::vector<Crossing>& left, const std::vector<Crossing>& right,
+             const std::vector<LineSegment>& left_segments, const std::vector<LineSegment>& right_segments, double row,
+             std::vector<Vote>& votes) {
+    candidates_.clear();
+    const double cos_limit = std::cos(p_.max_angle_difference);
+    std::size_t first = 0;
+    for (std::size_t i = 0; i < left.size(); ++i) {
+      // Right crossings sorted by x: the disparity window is a contiguous run.
+      while (first < right.size() && left[i].x - right[first].x > p_.max_disparity) ++first;
+      const LineSegment& a = left_segments[static_cast<std::size_t>(left[i].segment)];
+      for (std::size_t j = first; j < right.size() && left[i].x - right[j].x >= p_.min_disparity; ++j) {
+        const LineSegment& b = right_segments[static_cast<std::size_t>(right[j].segment)];
+        const double turn = std::cos(a.angle - b.angle);
+        if (turn < cos_limit) continue;
+        const double west = std::abs(left[i].west - right[j].west), east = std::abs(left[i].east - right[j].east);
+        const double degrees = std::acos(std::min(turn, 1.0)) * 180 / std::numbers::pi;
+        const double cost = std::min(west, east) + p_.other_side_weight * std::max(west, east) + p_.angle_weight * degrees;
+        if (cost >= 2 * p_.occlusion_cost) continue;
+        candidates_.push_back({static_cast<int>(i), static_cast<int>(j), cost - 2 * p_.occlusion_cost, cost,
+                               west < east, -1});
+      }
+    }
+    if (candidates_.empty()) return;
+    // Candidates come grouped by left index: a group reads the tree before it
+    // joins it, so a chain never pairs two candidates of the same left crossing.
+    tree_.assign(right.size() + 1, {0.0, -1});
+    int best = -1;
+    for (std::size_t start = 0; start < candidates_.size();) {
+      std::size_t end = start;
+      while (end < candidates_.size() && candidates_[end].i == candidates_[start].i) ++end;
+      for (std::size_t c = start; c < end; ++c) {
+        const Entry before = prefix_min(candidates_[c].j);  // right indices below j
+        candidates_[c].total = before.value + candidates_[c].gain;
+        candidates_[c].previous = before.candidate;
+        if (best < 0 || candidates_[c].total < candidates_[static_cast<std::size_t>(best)].total) {
+          best = static_cast<int>(c);
+        }
+      }
+      for (std::size_t c = start; c < end; ++c) insert(candidates_[c].j, {candidates_[c].total, static_cast<int>(c)});
+      start = end;
+    }
+    for (int c = best; c >= 0; c = candidates_[static_cast<std::size_t>(c)].previous) {
+      const Candidate& k = candidates_[static_cast<std::size_t>(c)];
+      votes.push_back({left[static_cast<std::size_t>(k.i)].segment, right[static_cast<std::size_t>(k.j)].segment, row,
+                       k.cost, k.west_agrees});
+    }
+  }
+
+ private:
+  struct Candidate {
+    int i, j;
+    double gain;  // cost - 2 occlusion_cost: negative, what pairing saves
+    double cost;
+    bool west_agrees;
+    int previous;  // the chain's previous candidate, -1 at its start
+    double total = 0;
+  };
+  struct Entry {
+    double value;
+    int candidate;
+  };
+
+  // Fenwick tree over right indices 1..m holding, per index, the best chain total
+  // ending there; an empty chain is worth 0.
+  Entry prefix_min(int j) const {
+    Entry e{0.0, -1};
+    for (int k = j; k > 0; k -= k & -k) {
+      if (tree_[static_cast<std::size_t>(k)].value < e.value) e = tree_[static_cast<std::size_t>(k)];
+    }
+    return e;
+  }
+  void insert(int j, Entry e) {
+    for (int k = j + 1; k < static_cast<int>(tree_.size()); k += k & -k) {
+      if (e.value < tree_[static_cast<std::size_t>(k)].value) tree_[static_cast<std::size_t>(k)] = e;
+    }
+  }
+
+  const LineStereoParams& p_;
+  std::vector<Candidate> candidates_;
+  std::vector<Entry> tree_;
+};
+
+// Votes grouped by segment pair.
+struct PairTally {
+  int left = 0, right = 0, votes = 0, west_votes = 0;
+  double cost = 0, first_row = 0, last_row = 0;
+};
+
+std::vector<PairTally> tally(std::vector<Vote> votes) {
+  std::sort(votes.begin(), votes.end(),
+            [](const Vote& a, const Vote& b) { return a.left != b.left ? a.left < b.left : a.right < b.right; });
+  std::vector<PairTally> pairs;
+  for (const Vote& v : votes) {
+    if (pairs.empty() || pairs.back().left != v.left || pairs.back().right != v.right) {
+      pairs.push_back({v.left, v.right, 0, 0, 0, v.row, v.row});
+    }
+    PairTally& t = pairs.back();
+    ++t.votes;
+    t.west_votes += v.west_agrees ? 1 : 0;
+    t.cost += v.cost;
+    t.first_row = std::min(t.first_row, v.row);
+    t.last_row = std::max(t.last_row, v.row);
+  }
+  return pairs;
+}
+
+// Each segment's favourite partner: the most votes, then the lower total cost.
+std::vector<int> favourites(const std::vector<PairTally>& pairs, std::size_t segments, bool by_left) {
+  std::vector<int> best(segments, -1);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairTally& t = pairs[k];
+    int& b = best[static_cast<std::size_t>(by_left ? t.left : t.right)];
+    if (b < 0) {
+      b = static_cast<int>(k);
+      continue;
+    }
+    const PairTally& o = pairs[static_cast<std::size_t>(b)];
+    if (t.votes > o.votes || (t.votes == o.votes && t.cost < o.cost)) b = static_cast<int>(k);
+  }
+  return best;
+}
+
+struct PaintedMatch {
+  LineMatch match;
+  bool west_agrees = false;
+};
+
+// The mutual favourites with enough votes, over the rows both segments span,
+// trimmed to where the disparity stays in range.
+std::vector<PaintedMatch> select_matches(const std::vector<PairTally>& pairs, const std::vector<RowLine>& left,
+                                         const std::vector<RowLine>& right, double dy, const LineStereoParams& p) {
+  const std::vector<int> by_left = favourites(pairs, left.size(), true);
+  const std::vector<int> by_right = favourites(pairs, right.size(), false);
+  std::vector<PaintedMatch> out;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairTally& t = pairs[k];
+    if (t.votes < p.min_votes || by_left[static_cast<std::size_t>(t.left)] != static_cast<int>(k) ||
+        by_right[static_cast<std::size_t>(t.right)] != static_cast<int>(k)) {
+      continue;
+    }
+    const RowLine& a = left[static_cast<std::size_t>(t.left)];
+    const RowLine& b = right[static_cast<std::size_t>(t.right)];
+    // Left rows: y in the right view is y - dy. Extrapolate at most a band past the votes.
+    double top = std::max({a.y_min, b.y_min + dy, t.first_row - p.band_height});
+    double bottom = std::min({a.y_max, b.y_max + dy, t.last_row + p.band_height});
+    const auto disparity = [&](double y) { return a.x_at(y) - b.x_at(y - dy); };
+    // The disparity is linear in y: keep the part of [top, bottom] inside the range.
+    const double slope = a.dxdy - b.dxdy;
+    for (const double limit : {p.min_disparity, p.max_disparity}) {
+      const double d_top = disparity(top), d_bottom = disparity(bottom);
+      const bool top_out = limit == p.min_disparity ? d_top < limit : d_top > limit;
+      const bool bottom_out = limit == p.min_disparity ? d_bottom < limit : d_bottom > limit;
+      if (top_out && bottom_out) top = bottom + 1;  // nothing left
+      else if (top_out || bottom_out) (top_out ? top : bottom) = top + (limit - d_top) / slope;
+    }
+    if (bottom < top) continue;
+    const int scanlines = std::max(1, static_cast<int>((bottom - top) / p.band_height) + 1);
+    const double mean_cost = t.cost / t.votes;
+    LineMatch m;
+    m.left = t.left, m.right = t.right;
+    m.left_top = {a.x_at(top), top}, m.left_bottom = {a.x_at(bottom), bottom};
+    m.right_top = {b.x_at(top - dy), top - dy}, m.right_bottom = {b.x_at(bottom - dy), bottom - dy};
+    m.disparity_top = disparity(top), m.disparity_bottom = disparity(bottom);
+    m.votes = t.votes;
+    m.cost = mean_cost;
+    m.confidence = std::min(1.0, static_cast<double>(t.votes) / scanlines) * (1 - mean_cost / (2 * p.occlusion_cost));
+    out.push_back({m, 2 * t.west_votes >= t.votes});
+  }
+  return out;
+}
+
+// Disparity along each matched segment, paint_width pixels more on its agreeing
+// side; where two matches cover a pixel the more confident one wins.
+void paint(const std::vector<PaintedMatch>& matches, const std::vector<RowLine>& left, const LineStereoParams& p,
+           Image<GrayF>& disparity, Image<GrayF>& confidence) {
+  const int w = disparity.width(), h = disparity.height();
+  for (const PaintedMatch& pm : matches) {
+    const LineMatch& m = pm.match;
+    const RowLine& a = left[static_cast<std::size_t>(m.left)];
+    const double span = m.left_bottom.y - m.left_top.y;
+    const int y0 = std::max(0, static_cast<int>(std::ceil(m.left_top.y)));
+    const int y1 = std::min(h - 1, static_cast<int>(std::floor(m.left_bottom.y)));
+    for (int y = y0; y <= y1; ++y) {
+      const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
+      const auto d = static_cast<float>(m.disparity_top + t * (m.disparity_bottom - m.disparity_top));
+      // The columns the line passes through in this row, widened on the agreeing side.
+      const double xa = a.x_at(y - 0.5), xb = a.x_at(y + 0.5);
+      int x0 = static_cast<int>(std::lround(std::min(xa, xb))), x1 = static_cast<int>(std::lround(std::max(xa, xb)));
+      (pm.west_agrees ? x0 : x1) += pm.west_agrees ? -p.paint_width : p.paint_width;
+      for (int x = std::max(0, x0); x <= std::min(w - 1, x1); ++x) {
+        if (confidence(x, y) >= m.confidence) continue;
+        confidence(x, y) = static_cast<float>(m.confidence);
+        disparity(x, y) = d;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
+                             const LineStereoParams& params) {
+  params.validate();
+  require(left.width() == right.width() && left.height() == right.height(),
+          "line stereo: left and right images differ in size");
+  LineStereoResult result;
+  Stopwatch total, stage;
+  result.left = extract_lines(left, params.lines).segments;
+  result.right = extract_lines(right, params.lines).segments;
+  result.timing.lines = stage.lap_ms();
+  result.dy = estimate_vertical_offset(left, right, params.max_dy);
+  result.timing.shake = stage.lap_ms();
+
+  const std::vector<RowLine> left_lines = row_lines(result.left, params);
+  const std::vector<RowLine> right_lines = row_lines(result.right, params);
+  const int bands = left.height() / params.band_height;
+  const std::vector<std::vector<int>> left_members = band_members(left_lines, bands, params.band_height, 0.0);
+  const std::vector<std::vector<int>> right_members = band_members(right_lines, bands, params.band_height, result.dy);
+  const Describer left_describer(left, params), right_describer(right, params);
+  ScanlineMatcher matcher(params);
+  std::vector<Crossing> left_crossings, right_crossings;
+  std::vector<Vote> votes;
+  for (int k = 0; k < bands; ++k) {
+    const double row = k * params.band_height + params.band_height / 2;
+    left_describer.crossings(row, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
+    right_describer.crossings(row - result.dy, right_members[static_cast<std::size_t>(k)], right_lines,
+                              right_crossings);
+    matcher.match(left_crossings, right_crossings, result.left, result.right, row, votes);
+  }
+  const std::vector<PaintedMatch> matches =
+      select_matches(tally(std::move(votes)), left_lines, right_lines, result.dy, params);
+  result.timing.matching = stage.lap_ms();
+
+  result.disparity = Image<GrayF>(left.width(), left.height(), std::numeric_limits<float>::infinity());
+  result.confidence = Image<GrayF>(left.width(), left.height(), 0.0f);
+  paint(matches, left_lines, params, result.disparity, result.confidence);
+  for (const PaintedMatch& m : matches) result.matches.push_back(m.match);
+  result.timing.map = stage.lap_ms();
+  result.timing.total = total.lap_ms();
+  return result;
+}
+
+}  // namespace keystone
