@@ -71,4 +71,9 @@ if(KEYSTONE_BUILD_BENCH)
   add_executable(keystone_line_peers bench/line_peers/main.cpp)
   target_link_libraries(keystone_line_peers PRIVATE keystone_lib CLI11::CLI11 ${OpenCV_LIBS})
   target_include_directories(keystone_line_peers SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+  # Line stereo against StereoBM and StereoSGBM on Middlebury and KITTI, with the shake experiment.
+  add_executable(keystone_stereo_peers bench/stereo_peers/main.cpp bench/stereo_peers/svg_plot.cpp)
+  target_link_libraries(keystone_stereo_peers PRIVATE keystone_lib CLI11::CLI11 ${OpenCV_LIBS})
+  target_include_directories(keystone_stereo_peers SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

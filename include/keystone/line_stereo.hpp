@@ -15,8 +15,9 @@
 //   4. each left segment takes the right segment it was paired with in most
 //      bands, when that choice is mutual; the pair is matched over the rows where
 //      both segments exist (segments that overlap only partly still match),
-//   5. the semi-dense map: disparity along every matched segment, and a few pixels
-//      onto the side whose gray levels agreed, unknown (+inf) elsewhere.
+//   5. the semi-dense map: disparity along every matched segment and a few pixels
+//      beside it (at an occluding edge, on the side whose gray levels agreed
+//      only), unknown (+inf) elsewhere.
 //
 // Segments within min_angle of horizontal are not matched: their crossing with
 // a row slides along them, so their disparity is ill-determined.
@@ -31,7 +32,13 @@
 namespace keystone {
 
 struct LineStereoParams {
-  LineParams lines;
+  // Extraction as by default, but keeping segments from 5 px: short edges in
+  // texture are many, and their matches survive the verification below.
+  LineParams lines = [] {
+    LineParams p;
+    p.min_length = 5;
+    return p;
+  }();
   // Disparity search range, px (left x - right x).
   double min_disparity = 0;
   double max_disparity = 64;
@@ -60,9 +67,25 @@ struct LineStereoParams {
   double occlusion_cost = 10;
   // A segment pair needs this many scanline votes to be reported.
   int min_votes = 2;
-  // Pixels painted onto the agreeing side of a matched segment, beyond the
-  // segment's own pixel.
-  int paint_width = 1;
+  // Verification: the pixels within verify_radius columns of a matched segment
+  // must correlate (zero-mean normalised) at least min_agreement with the right
+  // pixels the match's disparity points at; and the match's confidence must reach
+  // min_confidence.
+  int verify_radius = 3;
+  double min_agreement = 0.8;
+  double min_confidence = 0;
+  // Map pixels painted beside a matched segment, on each side that lies on its
+  // surface, beyond the segment's own pixels.
+  int paint_width = 3;
+  // Which sides lie on the segment's surface: a side does when the neighbouring
+  // pairs on that side of the scanlines mostly lie within surface_tolerance px of
+  // its disparity; with no neighbour there, unless that side's gray levels differ
+  // between the views by occluding_margin more than the other side's. Beside an
+  // occluding edge (one surface side) painting starts occluding_clearance px off
+  // the line and is paint_width + 1 pixels wide.
+  double surface_tolerance = 2.5;
+  double occluding_margin = 8;
+  double occluding_clearance = 1;
 
   void validate() const;
 };
@@ -78,6 +101,10 @@ struct LineMatch {
   int votes = 0;          // scanlines that paired the two
   double cost = 0;        // mean pair cost over those scanlines, gray levels
   double confidence = 0;  // in (0, 1]: share of the common scanlines that voted, discounted by the cost
+  double agreement = 0;   // correlation of the pixels across the segment between the views, in [-1, 1]
+  // Whether the pixels west (smaller x) and east of the segment lie on its
+  // surface; at an occluding edge only the foreground side does.
+  bool west_surface = true, east_surface = true;
 };
 
 struct LineStereoTiming {

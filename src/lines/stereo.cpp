@@ -26,6 +26,11 @@ void LineStereoParams::validate() const {
   require(occlusion_cost > 0, "line stereo: occlusion_cost must be positive");
   require(min_votes >= 1, "line stereo: min_votes must be at least 1");
   require(paint_width >= 0, "line stereo: paint_width must be non-negative");
+  require(verify_radius >= 1 && min_agreement >= -1 && min_agreement <= 1,
+          "line stereo: verify_radius must be at least 1 and min_agreement in [-1, 1]");
+  require(min_confidence >= 0 && min_confidence <= 1, "line stereo: min_confidence must be in [0, 1]");
+  require(occluding_margin >= 0 && occluding_clearance >= 0 && surface_tolerance >= 0,
+          "line stereo: occluding_margin, occluding_clearance and surface_tolerance must be non-negative");
 }
 
 double estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy) {
@@ -166,7 +171,10 @@ struct Vote {
   int left = 0, right = 0;
   double row = 0;  // left row
   double cost = 0;
-  bool west_agrees = false;  // the west side matched better than the east
+  float west = 0, east = 0;  // the side boxes' gray-level differences
+  // Disparity of the scanline's next pair to the west / east minus this pair's;
+  // NaN where there is none.
+  float west_step = NAN, east_step = NAN;
 };
 
 // Dynamic programming over two ordered crossing lists. Leaving a crossing
@@ -198,7 +206,7 @@ class ScanlineMatcher {
         const double cost = std::min(west, east) + p_.other_side_weight * std::max(west, east) + p_.angle_weight * degrees;
         if (cost >= 2 * p_.occlusion_cost) continue;
         candidates_.push_back({static_cast<int>(i), static_cast<int>(j), cost - 2 * p_.occlusion_cost, cost,
-                               west < east, -1});
+                               static_cast<float>(west), static_cast<float>(east), -1});
       }
     }
     if (candidates_.empty()) return;
@@ -220,10 +228,16 @@ class ScanlineMatcher {
       for (std::size_t c = start; c < end; ++c) insert(candidates_[c].j, {candidates_[c].total, static_cast<int>(c)});
       start = end;
     }
+    // The chain runs from east to west; each pair learns its neighbours' disparities.
+    const std::size_t first_vote = votes.size();
+    float east_disparity = NAN;
     for (int c = best; c >= 0; c = candidates_[static_cast<std::size_t>(c)].previous) {
       const Candidate& k = candidates_[static_cast<std::size_t>(c)];
+      const auto d = static_cast<float>(left[static_cast<std::size_t>(k.i)].x - right[static_cast<std::size_t>(k.j)].x);
       votes.push_back({left[static_cast<std::size_t>(k.i)].segment, right[static_cast<std::size_t>(k.j)].segment, row,
-                       k.cost, k.west_agrees});
+                       k.cost, k.west, k.east, NAN, east_disparity - d});
+      if (votes.size() > first_vote + 1) votes[votes.size() - 2].west_step = -votes.back().east_step;
+      east_disparity = d;
     }
   }
 
@@ -232,7 +246,7 @@ class ScanlineMatcher {
     int i, j;
     double gain;  // cost - 2 occlusion_cost: negative, what pairing saves
     double cost;
-    bool west_agrees;
+    float west, east;
     int previous;  // the chain's previous candidate, -1 at its start
     double total = 0;
   };
@@ -263,22 +277,29 @@ class ScanlineMatcher {
 
 // Votes grouped by segment pair.
 struct PairTally {
-  int left = 0, right = 0, votes = 0, west_votes = 0;
-  double cost = 0, first_row = 0, last_row = 0;
+  int left = 0, right = 0, votes = 0;
+  double cost = 0, west = 0, east = 0, first_row = 0, last_row = 0;  // sums over the votes
+  // Votes with a neighbouring pair on that side, and of those, the ones whose
+  // neighbour lies at nearly the same disparity (the same surface continues).
+  int west_seen = 0, west_same = 0, east_seen = 0, east_same = 0;
 };
 
-std::vector<PairTally> tally(std::vector<Vote> votes) {
+std::vector<PairTally> tally(std::vector<Vote> votes, double surface_tolerance) {
   std::sort(votes.begin(), votes.end(),
             [](const Vote& a, const Vote& b) { return a.left != b.left ? a.left < b.left : a.right < b.right; });
   std::vector<PairTally> pairs;
   for (const Vote& v : votes) {
     if (pairs.empty() || pairs.back().left != v.left || pairs.back().right != v.right) {
-      pairs.push_back({v.left, v.right, 0, 0, 0, v.row, v.row});
+      pairs.push_back({v.left, v.right, 0, 0, 0, 0, v.row, v.row, 0, 0, 0, 0});
     }
     PairTally& t = pairs.back();
     ++t.votes;
-    t.west_votes += v.west_agrees ? 1 : 0;
     t.cost += v.cost;
+    t.west += v.west, t.east += v.east;
+    t.west_seen += std::isfinite(v.west_step) ? 1 : 0;
+    t.west_same += std::abs(v.west_step) <= surface_tolerance ? 1 : 0;
+    t.east_seen += std::isfinite(v.east_step) ? 1 : 0;
+    t.east_same += std::abs(v.east_step) <= surface_tolerance ? 1 : 0;
     t.first_row = std::min(t.first_row, v.row);
     t.last_row = std::max(t.last_row, v.row);
   }
@@ -301,18 +322,13 @@ std::vector<int> favourites(const std::vector<PairTally>& pairs, std::size_t seg
   return best;
 }
 
-struct PaintedMatch {
-  LineMatch match;
-  bool west_agrees = false;
-};
-
 // The mutual favourites with enough votes, over the rows both segments span,
 // trimmed to where the disparity stays in range.
-std::vector<PaintedMatch> select_matches(const std::vector<PairTally>& pairs, const std::vector<RowLine>& left,
+std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const std::vector<RowLine>& left,
                                          const std::vector<RowLine>& right, double dy, const LineStereoParams& p) {
   const std::vector<int> by_left = favourites(pairs, left.size(), true);
   const std::vector<int> by_right = favourites(pairs, right.size(), false);
-  std::vector<PaintedMatch> out;
+  std::vector<LineMatch> out;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const PairTally& t = pairs[k];
     if (t.votes < p.min_votes || by_left[static_cast<std::size_t>(t.left)] != static_cast<int>(k) ||
@@ -345,18 +361,67 @@ std::vector<PaintedMatch> select_matches(const std::vector<PairTally>& pairs, co
     m.votes = t.votes;
     m.cost = mean_cost;
     m.confidence = std::min(1.0, static_cast<double>(t.votes) / scanlines) * (1 - mean_cost / (2 * p.occlusion_cost));
-    out.push_back({m, 2 * t.west_votes >= t.votes});
+    // A side lies on the segment's surface when the scanlines' neighbouring pairs on
+    // that side mostly continue at its disparity; without neighbours, unless the
+    // side's gray levels disagree between the views while the other side's agree
+    // (the background moved behind an occluding edge).
+    const double west = t.west / t.votes, east = t.east / t.votes;
+    m.west_surface = t.west_seen > 0 ? 2 * t.west_same > t.west_seen : west <= east + p.occluding_margin;
+    m.east_surface = t.east_seen > 0 ? 2 * t.east_same > t.east_seen : east <= west + p.occluding_margin;
+    out.push_back(m);
   }
   return out;
 }
 
-// Disparity along each matched segment, paint_width pixels more on its agreeing
-// side; where two matches cover a pixel the more confident one wins.
-void paint(const std::vector<PaintedMatch>& matches, const std::vector<RowLine>& left, const LineStereoParams& p,
+// Bilinear sample; (x, y) must lie inside the image with a pixel to spare.
+float sample(ImageView<const Gray8> image, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const auto fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  const Gray8* r0 = image.row(y0);
+  const Gray8* r1 = image.row(y0 + 1);
+  const float top = r0[x0] + fx * static_cast<float>(r0[x0 + 1] - r0[x0]);
+  const float bottom = r1[x0] + fx * static_cast<float>(r1[x0 + 1] - r1[x0]);
+  return top + fy * (bottom - top);
+}
+
+// How well the pixels across a matched segment agree between the views at the
+// match's disparity: the zero-mean normalised correlation of the left pixels
+// within verify_radius columns of the line (on its surface sides only) with the right pixels the disparity points at. Insensitive to
+// gain and offset between the cameras.
+double agreement(const LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageView<const Gray8> right,
+                 double dy, const LineStereoParams& p) {
+  const int from = m.west_surface ? -p.verify_radius : 0;
+  const int to = m.east_surface ? p.verify_radius : 0;
+  const double span = m.left_bottom.y - m.left_top.y;
+  double sl = 0, sr = 0, sll = 0, srr = 0, slr = 0;
+  int n = 0;
+  for (int y = static_cast<int>(std::ceil(m.left_top.y)); y <= static_cast<int>(std::floor(m.left_bottom.y)); ++y) {
+    const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
+    const double d = m.disparity_top + t * (m.disparity_bottom - m.disparity_top);
+    const double yr = y - dy;
+    if (y < 0 || y >= left.height() || yr < 0 || yr + 1 >= right.height()) continue;
+    const int centre = static_cast<int>(std::lround(a.x_at(y)));
+    for (int x = centre + from; x <= centre + to; ++x) {
+      const double xr = x - d;
+      if (x < 0 || x >= left.width() || xr < 0 || xr + 1 >= right.width()) continue;
+      const double l = left(x, y), r = sample(right, xr, yr);
+      sl += l, sr += r, sll += l * l, srr += r * r, slr += l * r;
+      ++n;
+    }
+  }
+  if (n < 4) return 0;
+  const double vl = sll - sl * sl / n, vr = srr - sr * sr / n;
+  return vl > 0 && vr > 0 ? (slr - sl * sr / n) / std::sqrt(vl * vr) : 0.0;
+}
+
+// Disparity along each matched segment and paint_width pixels on each side that
+// lies on its surface. Beside an occluding edge the edge pixels belong to both
+// surfaces: only the surface side is painted, from occluding_clearance px off the
+// line. Where two matches cover a pixel the more confident one wins.
+void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& left, const LineStereoParams& p,
            Image<GrayF>& disparity, Image<GrayF>& confidence) {
   const int w = disparity.width(), h = disparity.height();
-  for (const PaintedMatch& pm : matches) {
-    const LineMatch& m = pm.match;
+  for (const LineMatch& m : matches) {
     const RowLine& a = left[static_cast<std::size_t>(m.left)];
     const double span = m.left_bottom.y - m.left_top.y;
     const int y0 = std::max(0, static_cast<int>(std::ceil(m.left_top.y)));
@@ -364,10 +429,19 @@ void paint(const std::vector<PaintedMatch>& matches, const std::vector<RowLine>&
     for (int y = y0; y <= y1; ++y) {
       const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
       const auto d = static_cast<float>(m.disparity_top + t * (m.disparity_bottom - m.disparity_top));
-      // The columns the line passes through in this row, widened on the agreeing side.
+      // The columns the line passes through in this row.
       const double xa = a.x_at(y - 0.5), xb = a.x_at(y + 0.5);
-      int x0 = static_cast<int>(std::lround(std::min(xa, xb))), x1 = static_cast<int>(std::lround(std::max(xa, xb)));
-      (pm.west_agrees ? x0 : x1) += pm.west_agrees ? -p.paint_width : p.paint_width;
+      const double line_min = std::min(xa, xb), line_max = std::max(xa, xb);
+      int x0 = static_cast<int>(std::lround(line_min)), x1 = static_cast<int>(std::lround(line_max));
+      if (m.west_surface && m.east_surface) {
+        x0 -= p.paint_width, x1 += p.paint_width;
+      } else if (m.west_surface) {
+        x1 = static_cast<int>(std::floor(line_min - p.occluding_clearance));
+        x0 = x1 - p.paint_width;
+      } else if (m.east_surface) {
+        x0 = static_cast<int>(std::ceil(line_max + p.occluding_clearance));
+        x1 = x0 + p.paint_width;
+      }
       for (int x = std::max(0, x0); x <= std::min(w - 1, x1); ++x) {
         if (confidence(x, y) >= m.confidence) continue;
         confidence(x, y) = static_cast<float>(m.confidence);
@@ -408,14 +482,17 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
                               right_crossings);
     matcher.match(left_crossings, right_crossings, result.left, result.right, row, votes);
   }
-  const std::vector<PaintedMatch> matches =
-      select_matches(tally(std::move(votes)), left_lines, right_lines, result.dy, params);
+  result.matches = select_matches(tally(std::move(votes), params.surface_tolerance), left_lines, right_lines,
+                                  result.dy, params);
+  std::erase_if(result.matches, [&](LineMatch& m) {
+    m.agreement = agreement(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.dy, params);
+    return m.agreement < params.min_agreement || m.confidence < params.min_confidence;
+  });
   result.timing.matching = stage.lap_ms();
 
   result.disparity = Image<GrayF>(left.width(), left.height(), std::numeric_limits<float>::infinity());
   result.confidence = Image<GrayF>(left.width(), left.height(), 0.0f);
-  paint(matches, left_lines, params, result.disparity, result.confidence);
-  for (const PaintedMatch& m : matches) result.matches.push_back(m.match);
+  paint(result.matches, left_lines, params, result.disparity, result.confidence);
   result.timing.map = stage.lap_ms();
   result.timing.total = total.lap_ms();
   return result;

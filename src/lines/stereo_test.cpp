@@ -98,9 +98,14 @@ TEST(LineStereo, MatchesSlantedStripesOfTwoSurfacesAtTheirDisparities) {
   ASSERT_GE(r.matches.size(), 20u);
   int right_disparity = 0;
   for (const LineMatch& m : r.matches) {
+    // An edge pixel of the foreground rectangle belongs to both surfaces: the
+    // disparity must be that of the surface on one side or the other.
     const double mid_x = 0.5 * (m.left_top.x + m.left_bottom.x), mid_y = 0.5 * (m.left_top.y + m.left_bottom.y);
-    const double truth = s.truth(static_cast<int>(mid_x), static_cast<int>(mid_y));
-    right_disparity += std::abs(0.5 * (m.disparity_top + m.disparity_bottom) - truth) <= 1 ? 1 : 0;
+    const double d = 0.5 * (m.disparity_top + m.disparity_bottom);
+    const auto near = [&](int dx) {
+      return std::abs(d - s.truth(static_cast<int>(std::lround(mid_x)) + dx, static_cast<int>(mid_y))) <= 1;
+    };
+    right_disparity += near(-2) || near(0) || near(2) ? 1 : 0;
     EXPECT_GT(m.votes, 1);
     EXPECT_GT(m.confidence, 0);
     EXPECT_LE(m.confidence, 1);
