@@ -25,6 +25,7 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 
@@ -34,7 +35,11 @@ list(FILTER KEYSTONE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
 add_library(keystone_lib STATIC ${KEYSTONE_SOURCES})
 set_target_properties(keystone_lib PROPERTIES OUTPUT_NAME keystone)
 target_include_directories(keystone_lib PUBLIC include PRIVATE src)
-target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG)
+target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG PkgConfig::TINYXML2)
+# The Haar detector must round like OpenCV's: no fused multiply-add contraction. Its
+# eight-lane kernel is built for AVX2 and chosen at run time.
+set_source_files_properties(src/faces/detect.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(src/faces/first_stage_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
 
 file(GLOB KEYSTONE_APP_SOURCES CONFIGURE_DEPENDS apps/keystone/*.cpp)
 add_executable(keystone ${KEYSTONE_APP_SOURCES})
@@ -45,6 +50,7 @@ if(KEYSTONE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   file(GLOB_RECURSE KEYSTONE_TEST_SOURCES CONFIGURE_DEPENDS src/*_test.cpp tests/*.cpp)
+  list(FILTER KEYSTONE_TEST_SOURCES EXCLUDE REGEX "_peer_test\\.cpp$")
   add_executable(keystone_tests ${KEYSTONE_TEST_SOURCES})
   target_include_directories(keystone_tests PRIVATE src tests)
   target_link_libraries(keystone_tests PRIVATE keystone_lib GTest::gtest GTest::gtest_main)
@@ -55,11 +61,22 @@ if(KEYSTONE_BUILD_TESTS)
   include(GoogleTest)
   gtest_discover_tests(keystone_tests DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "KEYSTONE_DATA=${CMAKE_SOURCE_DIR}/../shared/data")
+
+  # Tests that compare Keystone with OpenCV itself (src/*_peer_test.cpp), kept out of
+  # keystone_tests so that only they link OpenCV.
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc objdetect)
+  file(GLOB_RECURSE KEYSTONE_PEER_TEST_SOURCES CONFIGURE_DEPENDS src/*_peer_test.cpp)
+  add_executable(keystone_peer_tests ${KEYSTONE_PEER_TEST_SOURCES})
+  target_include_directories(keystone_peer_tests PRIVATE src tests)
+  target_include_directories(keystone_peer_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(keystone_peer_tests PRIVATE keystone_lib GTest::gtest GTest::gtest_main ${OpenCV_LIBS})
+  gtest_discover_tests(keystone_peer_tests DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "KEYSTONE_DATA=${CMAKE_SOURCE_DIR}/../shared/data")
 endif()
 
 if(KEYSTONE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d ximgproc)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d ximgproc objdetect)
   # Only the files directly in bench/ (not GLOB_RECURSE): the subfolders hold separate
   # programs such as bench/line_peers/.
   file(GLOB KEYSTONE_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)

@@ -362,5 +362,39 @@ TEST_F(Cli, RegionsWritesTheOverlays) {
   expect_no_temporaries(overlays);
 }
 
+// `keystone faces` (alias `detect-faces`) on a synthetic image with Debian's
+// frontal-face cascade: the JSON fields, the overlay, and one-line refusals.
+TEST(CliFaces, WritesBoxesAndRefusesBadCascades) {
+  const fs::path cascade = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_alt.xml";
+  if (!fs::exists(cascade)) GTEST_SKIP() << cascade << " is missing (Debian package opencv-data)";
+  const TempDir dir;
+  Image<Gray8> image(64, 48);
+  for (int y = 0; y < 48; ++y) {
+    for (int x = 0; x < 64; ++x) image(x, y) = static_cast<Gray8>((x * 7 + y * 13) % 251);
+  }
+  write_png(dir / "image.png", image);
+  const std::string json = (dir / "faces.json").string(), overlay = (dir / "faces.png").string();
+  const CommandResult run = run_keystone({"detect-faces", (dir / "image.png").string(), "--cascade", cascade.string(),
+                                          "--json", json, "--overlay", overlay, "--min-size", "20"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json report = nlohmann::json::parse(read_string(json));
+  EXPECT_EQ(report["width"], 64);
+  EXPECT_EQ(report["height"], 48);
+  EXPECT_TRUE(report["faces"].is_array());
+  EXPECT_TRUE(report["timing_ms"]["total"].is_number());
+  EXPECT_EQ(read_rgb8(overlay).width(), 64);
+
+  write_string(dir / "bad.xml", "<opencv_storage><cascade><stageType>BOOST");
+  EXPECT_TRUE(is_input_error(run_keystone({"faces", (dir / "image.png").string(), "--cascade", (dir / "bad.xml").string()}),
+                             "malformed XML"));
+  EXPECT_TRUE(is_input_error(run_keystone({"faces", (dir / "image.png").string(), "--cascade",
+                                           "/usr/share/opencv4/lbpcascades/lbpcascade_frontalface.xml"}),
+                             "LBP"));
+  EXPECT_TRUE(is_input_error(
+      run_keystone({"faces", (dir / "image.png").string(), "--cascade", cascade.string(), "--scale-factor", "1"}),
+      "scale factor"));
+  EXPECT_TRUE(is_input_error(run_keystone({"faces", (dir / "missing.png").string(), "--cascade", cascade.string()})));
+}
+
 }  // namespace
 }  // namespace keystone

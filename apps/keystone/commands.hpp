@@ -21,6 +21,7 @@ void add_demo_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_lines_command(CLI::App& app);
 void add_stereo_command(CLI::App& app);
+void add_faces_command(CLI::App& app);
 
 // Region pipeline options shared by regions, demo and eval. A tuning option given
 // on the command line overrides the preset's value; validate() then checks it.
