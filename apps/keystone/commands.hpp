@@ -21,6 +21,7 @@ void add_demo_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_lines_command(CLI::App& app);
 void add_stereo_command(CLI::App& app);
+void add_track_command(CLI::App& app);
 void add_faces_command(CLI::App& app);
 
 // Region pipeline options shared by regions, demo and eval. A tuning option given
@@ -56,6 +57,10 @@ struct LineStereoOptions {
  private:
   double min_angle_degrees_ = 0;
 };
+
+// The frames of a sequence: the images of a folder, or the files a glob matches,
+// sorted by name. None found is an InputError.
+std::vector<std::filesystem::path> sequence_frames(const std::string& sequence);
 
 // Refuses an output path whose folder does not exist or is not writable, so that a
 // command fails before doing its work rather than after.

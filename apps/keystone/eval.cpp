@@ -1,4 +1,6 @@
+#include <cmath>
 #include <cstdio>
+#include <map>
 #include <iostream>
 #include <memory>
 
@@ -7,6 +9,8 @@
 #include "keystone/error.hpp"
 #include "keystone/evaluate.hpp"
 #include "keystone/io.hpp"
+#include "keystone/line_track.hpp"
+#include "keystone/timing.hpp"
 #include "keystone/report.hpp"
 
 namespace keystone::cli {
@@ -164,6 +168,65 @@ nlohmann::json evaluate_lines(const std::vector<SceneRef>& scenes, const LineSte
             {"total_ms", time_ms}}}};
 }
 
+// Tracking on the KITTI raw drive: the left segments of each stereo frame are
+// tracked; a track is consistent with the stereo depth where its segment's
+// disparity changes between consecutive frames by at most 1 px or 20 % (the car
+// moves about a metre a frame).
+nlohmann::json evaluate_tracking(const fs::path& drive, const LineStereoParams& stereo) {
+  const std::vector<fs::path> frames = sequence_frames((drive / "image_00" / "data").string());
+  LineTracker tracker;
+  std::map<int, double> last_disparity;  // track id -> its disparity in the previous frame
+  int segments = 0, tracked5 = 0, steps = 0, consistent = 0;
+  std::vector<double> changes;
+  double stereo_ms = 0, track_ms = 0;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const Image<Gray8> left = read_gray8(frames[f]);
+    const Image<Gray8> right = read_gray8(drive / "image_01" / "data" / frames[f].filename());
+    const LineStereoResult result = line_stereo(left, right, stereo);
+    Stopwatch watch;
+    const std::vector<TrackedSegment> tracked = tracker.track(left, result.left);
+    track_ms += watch.lap_ms();
+    stereo_ms += result.timing.total;
+    std::vector<double> disparity(result.left.size(), NAN);
+    for (const LineMatch& m : result.matches) {
+      disparity[static_cast<std::size_t>(m.left)] = 0.5 * (m.disparity_top + m.disparity_bottom);
+    }
+    std::map<int, double> now;
+    for (std::size_t i = 0; i < tracked.size(); ++i) {
+      if (f >= 4) ++segments, tracked5 += tracked[i].age >= 5 ? 1 : 0;
+      if (!std::isfinite(disparity[i])) continue;
+      now[tracked[i].track] = disparity[i];
+      const auto before = last_disparity.find(tracked[i].track);
+      if (before == last_disparity.end()) continue;
+      const double change = std::abs(disparity[i] - before->second);
+      ++steps;
+      consistent += change <= std::max(1.0, 0.2 * before->second) ? 1 : 0;
+      changes.push_back(change);
+    }
+    last_disparity = std::move(now);
+  }
+  std::sort(changes.begin(), changes.end());
+  const double median_change = changes.empty() ? 0.0 : changes[changes.size() / 2];
+  const double share5 = segments > 0 ? static_cast<double>(tracked5) / segments : 0.0;
+  const double share_consistent = steps > 0 ? static_cast<double>(consistent) / steps : 0.0;
+  std::printf("KITTI %s, %zu frames\n", drive.filename().string().c_str(), frames.size());
+  std::printf("  segments tracked across 5 frames (frames 5 on): %.1f%% of %d\n", 100 * share5, segments);
+  std::printf("  track steps with stereo disparity in both frames: %d, consistent (|change| <= max(1 px, 20%%)): %.1f%%, "
+              "median change %.2f px\n",
+              steps, 100 * share_consistent, median_change);
+  std::printf("  time per frame: stereo %.1f ms, tracking %.2f ms\n", stereo_ms / frames.size(), track_ms / frames.size());
+  return {{"method", "tracking"},
+          {"sequence", drive.string()},
+          {"frames", frames.size()},
+          {"segments", segments},
+          {"tracked_5_frames", share5},
+          {"stereo_steps", steps},
+          {"stereo_consistent", share_consistent},
+          {"median_disparity_change_px", median_change},
+          {"stereo_ms_per_frame", stereo_ms / frames.size()},
+          {"tracking_ms_per_frame", track_ms / frames.size()}};
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
@@ -182,8 +245,8 @@ void add_eval_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Measure a method against ground truth on the Middlebury data sets");
   cmd->add_option("--method", args->method,
                   "regions: match accuracy of the region pipeline; lines: the line matcher's semi-dense map; "
-                  "color: photometric effect of colour correction")
-      ->check(CLI::IsMember({"regions", "lines", "color"}))
+                  "color: photometric effect of colour correction; tracking: line tracks on the KITTI raw drive")
+      ->check(CLI::IsMember({"regions", "lines", "color", "tracking"}))
       ->capture_default_str();
   cmd->add_option("--data", args->data, "data root holding middlebury/ (default: $KEYSTONE_DATA or ../shared/data)");
   cmd->add_option("--layouts", args->layouts, "Middlebury layouts: v2 2001 2003 2005-2006-third 2014-quarter")
@@ -201,6 +264,16 @@ void add_eval_command(CLI::App& app) {
   const CLI::Option* max_disparity = cmd->get_option("--max-disparity");
   cmd->callback([args, max_disparity] {
     if (!args->json.empty()) check_output_path(args->json);
+    if (args->method == "tracking") {
+      const fs::path drive =
+          (args->data.empty() ? data_root() : fs::path(args->data)) / "kitti" / "raw-2011_09_26_drive_0001";
+      LineStereoParams stereo = args->line_options.validated();
+      stereo.max_disparity = 128;
+      stereo.max_dy = static_cast<int>(std::lround(args->options.max_dy));
+      const nlohmann::json report = evaluate_tracking(drive, stereo);
+      if (!args->json.empty()) write_text_atomically(args->json, report.dump(2) + "\n");
+      return;
+    }
     const fs::path root = (args->data.empty() ? data_root() : fs::path(args->data)) / "middlebury";
     std::vector<SceneRef> scenes = find_middlebury_scenes(root, args->layouts);
     for (const std::string& name : args->scenes) {

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   keystone::cli::add_eval_command(app);
   keystone::cli::add_lines_command(app);
   keystone::cli::add_stereo_command(app);
+  keystone::cli::add_track_command(app);
   keystone::cli::add_faces_command(app);
   try {
     app.parse(argc, argv);
