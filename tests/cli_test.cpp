@@ -238,6 +238,8 @@ TEST(CliHelp, EveryCommandHasHelp) {
       {{"regions", "--help"}, "--json"},
       {{"demo", "--help"}, "--out"},
       {{"eval", "--help"}, "--data"},
+      {{"stereo", "--help"}, "--max-dy"},
+      {{"track", "--help"}, "SEQUENCE"},
   };
   for (const auto& [args, mention] : cases) {
     const CommandResult run = run_keystone(args);
@@ -394,6 +396,70 @@ TEST(CliFaces, WritesBoxesAndRefusesBadCascades) {
       run_keystone({"faces", (dir / "image.png").string(), "--cascade", cascade.string(), "--scale-factor", "1"}),
       "scale factor"));
   EXPECT_TRUE(is_input_error(run_keystone({"faces", (dir / "missing.png").string(), "--cascade", cascade.string()})));
+}
+
+// ---- Line stereo and tracking ------------------------------------------------------
+
+TEST_F(Cli, StereoWritesTheMapAndTheMatchedSegments) {
+  const std::string pfm = (dir_ / "lines.pfm").string();
+  const CommandResult run = run_keystone({"stereo", left_, right_, "--method", "lines", "--disparity", pfm, "--json",
+                                          json_, "--max-disparity", "16", "--max-dy", "2"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json report = nlohmann::json::parse(read_string(json_));
+  EXPECT_EQ(report["method"], "lines");
+  EXPECT_EQ(report["width"], kWidth);
+  EXPECT_TRUE(report["dy"].is_number());
+  EXPECT_TRUE(report["timing_ms"]["total"].is_number());
+  ASSERT_FALSE(report["matches"].empty());
+  for (const auto& m : report["matches"]) {
+    ASSERT_EQ(m["left"].size(), 4u);
+    ASSERT_EQ(m["right"].size(), 4u);
+    // The rectangles' vertical sides are the only matchable edges; all lie at kDisparity.
+    EXPECT_NEAR(m["disparity"][0].get<double>(), kDisparity, 1.0);
+  }
+  const Image<GrayF> map = read_pfm(pfm);
+  EXPECT_EQ(map.width(), kWidth);
+  EXPECT_EQ(map.height(), kHeight);
+  int known = 0;
+  for (std::size_t i = 0; i < map.size(); ++i) known += std::isfinite(map.data()[i]) ? 1 : 0;
+  EXPECT_GT(known, 0);
+}
+
+TEST_F(Cli, StereoRefusesBadInputWithoutWritingAnything) {
+  const std::string pfm = (dir_ / "lines.pfm").string();
+  const std::string small = (dir_ / "small.png").string();
+  write_png(small, render_view(0, kWidth - 1, kHeight));
+  EXPECT_TRUE(is_input_error(run_keystone({"stereo", left_, small, "--disparity", pfm}), "differ in size"));
+  EXPECT_TRUE(is_input_error(run_keystone({"stereo", left_, (dir_ / "none.png").string(), "--disparity", pfm})));
+  EXPECT_TRUE(is_input_error(run_keystone({"stereo", left_, right_, "--method", "blocks", "--disparity", pfm})));
+  EXPECT_TRUE(is_input_error(run_keystone({"stereo", left_, right_, "--max-disparity", "0", "--disparity", pfm})));
+  EXPECT_FALSE(fs::exists(pfm));
+  expect_no_temporaries(dir_.path());
+}
+
+TEST_F(Cli, TrackGivesStableIdsThroughASequence) {
+  const TempDir frames;
+  for (int k = 0; k < 4; ++k) write_png(frames / ("frame" + std::to_string(k) + ".png"), render_view(2 * k));
+  const CommandResult run = run_keystone({"track", (frames.path() / "*.png").string(), "--json", json_});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json report = nlohmann::json::parse(read_string(json_));
+  ASSERT_EQ(report["frames"].size(), 4u);
+  const auto& first = report["frames"][0], last = report["frames"][3];
+  ASSERT_FALSE(first["segments"].empty());
+  EXPECT_EQ(first["segments"].size(), first["tracks"].size());
+  // The scene only slides 2 px a frame: most of the last frame's segments are old tracks.
+  int old = 0;
+  for (const auto& age : last["ages"]) old += age.get<int>() == 4 ? 1 : 0;
+  EXPECT_GE(old, static_cast<int>(last["ages"].size()) / 2);
+  // The folder form gives the same frames.
+  const CommandResult by_folder = run_keystone({"track", frames.path().string()});
+  ASSERT_EQ(by_folder.exit_code, 0) << by_folder.err;
+  EXPECT_EQ(nlohmann::json::parse(by_folder.out)["frames"].size(), 4u);
+}
+
+TEST_F(Cli, TrackRefusesAnEmptySequence) {
+  EXPECT_TRUE(is_input_error(run_keystone({"track", (dir_ / "nothing-*.png").string(), "--json", json_}), "no frames"));
+  EXPECT_FALSE(fs::exists(json_));
 }
 
 }  // namespace
