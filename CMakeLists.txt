@@ -40,6 +40,9 @@ target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE P
 # eight-lane kernel is built for AVX2 and chosen at run time.
 set_source_files_properties(src/faces/detect.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_source_files_properties(src/faces/first_stage_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+# Line extraction: its row loops' square roots vectorise only without errno, and without
+# contraction every build (-march flags or not, AVX2 or not) finds the same segments.
+set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 
 file(GLOB KEYSTONE_APP_SOURCES CONFIGURE_DEPENDS apps/keystone/*.cpp)
 add_executable(keystone ${KEYSTONE_APP_SOURCES})

@@ -10,7 +10,8 @@
 //   BM_Lines/lsd/WxH        cv::createLineSegmentDetector(cv::LSD_REFINE_STD)->detect()
 //   BM_Lines/fld/WxH        cv::ximgproc::createFastLineDetector()->detect(), defaults
 // Each sets cv::setNumThreads(1); Keystone is single-threaded. The detector objects
-// are created outside the loop. Counter "segments": segments found on that image.
+// are created outside the loop. Counter "segments": segments found on that image;
+// Keystone's also report each stage's mean wall time per call (LineTiming), in ms.
 // Quality (repeatability against Middlebury ground truth): bench/line_peers.
 //
 // Registration only: bench/regions_bench.cpp owns main().
@@ -63,11 +64,21 @@ void bm_keystone(benchmark::State& state, int width, int height) {
     state.SkipWithError(e.what());
     return;
   }
+  keystone::LineTiming stages;  // summed over the iterations
   for (auto _ : state) {
     lines = keystone::extract_lines(image);
     benchmark::DoNotOptimize(lines);
+    stages.integral += lines.timing.integral, stages.gradients += lines.timing.gradients;
+    stages.thinning += lines.timing.thinning, stages.segmentation += lines.timing.segmentation;
+    stages.cleanup += lines.timing.cleanup;
   }
   state.counters["segments"] = static_cast<double>(lines.segments.size());
+  const auto per_call = [](double ms) { return benchmark::Counter(ms, benchmark::Counter::kAvgIterations); };
+  state.counters["integral_ms"] = per_call(stages.integral);
+  state.counters["gradients_ms"] = per_call(stages.gradients);
+  state.counters["thinning_ms"] = per_call(stages.thinning);
+  state.counters["segmentation_ms"] = per_call(stages.segmentation);
+  state.counters["cleanup_ms"] = per_call(stages.cleanup);
 }
 
 template <typename Detector>

@@ -60,6 +60,8 @@ struct LineSegment {
   int support = 0;      // thinned pixels that support it
 };
 
+// Stages 1 to 3 run band by band down the image; each figure sums a stage over the
+// bands. `thinning` includes listing the thinned pixels for the segmentation.
 struct LineTiming {
   double integral = 0, gradients = 0, thinning = 0, segmentation = 0, cleanup = 0, total = 0;  // ms
 };

@@ -1,10 +1,13 @@
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
 #include <vector>
 
 #include "keystone/error.hpp"
-#include "keystone/integral.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/timing.hpp"
 
@@ -22,68 +25,218 @@ void LineParams::validate() const {
 
 namespace {
 
-struct Gradients {
-  Image<float> gx, gy, magnitude;  // gray levels: mean of one box minus mean of the other
+// The per-row loops of stages 2 and 3 vectorise; on x86-64 they are also built
+// for AVX2 and picked at run time. Without FMA, so both round alike.
+#if defined(__GNUC__) && defined(__x86_64__)
+#define KEYSTONE_ROW_LOOP __attribute__((target_clones("avx2", "default")))
+#else
+#define KEYSTONE_ROW_LOOP
+#endif
+
+// Stages 1 to 3 run down the image in bands of rows, keeping only the rows their
+// stencils need in rings of rows that stay in cache, instead of full-size tables.
+constexpr int kBand = 16;
+
+// Row y lives in slot y % slots.
+template <typename T>
+class RowRing {
+ public:
+  RowRing(int slots, int width)
+      : slots_(slots), width_(width), data_(static_cast<std::size_t>(slots) * static_cast<std::size_t>(width)) {}
+  T* row(int y) { return data_.data() + static_cast<std::size_t>(y % slots_) * static_cast<std::size_t>(width_); }
+
+ private:
+  int slots_, width_;
+  std::vector<T> data_;
 };
 
-// Stage 2: Haar features on the integral image. At scale s the horizontal feature
-// is the box of s columns right of the pixel minus the box of s columns left of
-// it, both 2s + 1 rows tall; the vertical one likewise. Pixels closer than s to
-// the border get no gradient.
-Gradients haar_gradients(const IntegralSum& sums, int s) {
-  const int w = sums.width(), h = sums.height();
-  Gradients g{Image<float>(w, h), Image<float>(w, h), Image<float>(w, h)};
+// Stage 1: row y + 1 of the summed-area table (laid out as IntegralSum's, whose row
+// 0 is zeros) from image row y and table row y.
+void integral_row(const Gray8* __restrict src, const std::uint32_t* __restrict above, std::uint32_t* __restrict out,
+                  int w) {
+  out[0] = 0;
+  std::uint32_t row_sum = 0;
+  for (int x = 0; x < w; ++x) {
+    row_sum += src[x];
+    out[x + 1] = above[x + 1] + row_sum;
+  }
+}
+
+struct GradientRow {
+  float *gx, *gy, *magnitude;  // gray levels: mean of one box minus mean of the other
+};
+
+// Stage 2 on row y: Haar features on the integral image. At scale s the horizontal
+// feature is the box of s columns right of the pixel minus the box of s columns left
+// of it, both 2s + 1 rows tall; the vertical one likewise. Pixels closer than s to
+// the border get no gradient. `top`, `centre_top`, `centre_bottom` and `bottom` are
+// the table rows y - s, y, y + 1 and y + s + 1.
+KEYSTONE_ROW_LOOP void haar_row(const std::uint32_t* __restrict top, const std::uint32_t* __restrict centre_top,
+                                const std::uint32_t* __restrict centre_bottom, const std::uint32_t* __restrict bottom,
+                                int s, int w, GradientRow g) {
   const float norm = 1.0f / static_cast<float>(s * (2 * s + 1));
-  const Image<std::uint32_t>& t = sums.table();
-  for (int y = s; y < h - s; ++y) {
-    // Table rows bounding the boxes: above the window, the centre row, below it.
-    const std::uint32_t* top = t.row(y - s);
-    const std::uint32_t* centre_top = t.row(y);
-    const std::uint32_t* centre_bottom = t.row(y + 1);
-    const std::uint32_t* bottom = t.row(y + s + 1);
-    float* gx = g.gx.row(y);
-    float* gy = g.gy.row(y);
-    float* m = g.magnitude.row(y);
-    for (int x = s; x < w - s; ++x) {
-      // Unsigned differences are exact modulo 2^32 and every box sum fits.
-      const std::uint32_t right = bottom[x + s + 1] - bottom[x + 1] - top[x + s + 1] + top[x + 1];
-      const std::uint32_t left = bottom[x] - bottom[x - s] - top[x] + top[x - s];
-      const std::uint32_t below = bottom[x + s + 1] - bottom[x - s] - centre_bottom[x + s + 1] + centre_bottom[x - s];
-      const std::uint32_t above = centre_top[x + s + 1] - centre_top[x - s] - top[x + s + 1] + top[x - s];
-      const float dx = static_cast<float>(static_cast<std::int32_t>(right - left)) * norm;
-      const float dy = static_cast<float>(static_cast<std::int32_t>(below - above)) * norm;
-      gx[x] = dx;
-      gy[x] = dy;
-      m[x] = std::sqrt(dx * dx + dy * dy);
-    }
+  float* __restrict gx = g.gx;
+  float* __restrict gy = g.gy;
+  float* __restrict m = g.magnitude;
+  for (int x = s; x < w - s; ++x) {
+    // Unsigned differences are exact modulo 2^32 and every box sum fits.
+    const std::uint32_t right = bottom[x + s + 1] - bottom[x + 1] - top[x + s + 1] + top[x + 1];
+    const std::uint32_t left = bottom[x] - bottom[x - s] - top[x] + top[x - s];
+    const std::uint32_t below = bottom[x + s + 1] - bottom[x - s] - centre_bottom[x + s + 1] + centre_bottom[x - s];
+    const std::uint32_t above = centre_top[x + s + 1] - centre_top[x - s] - top[x + s + 1] + top[x - s];
+    const float dx = static_cast<float>(static_cast<std::int32_t>(right - left)) * norm;
+    const float dy = static_cast<float>(static_cast<std::int32_t>(below - above)) * norm;
+    gx[x] = dx;
+    gy[x] = dy;
+    m[x] = std::sqrt(dx * dx + dy * dy);
   }
-  return g;
 }
 
-// Stage 3: a pixel stays where its magnitude reaches min_gradient and peaks across
-// the edge (the gradient direction quantised to 0, 45, 90 or 135 degrees; strict
-// on one side so that a plateau two pixels wide keeps one).
-Image<Gray8> thin(const Gradients& g, double min_gradient) {
-  const int w = g.magnitude.width(), h = g.magnitude.height();
-  Image<Gray8> ridge(w, h, 0);
-  for (int y = 1; y + 1 < h; ++y) {
-    for (int x = 1; x + 1 < w; ++x) {
-      const float m = g.magnitude(x, y);
-      if (m < min_gradient) continue;
-      const float ax = std::abs(g.gx(x, y)), ay = std::abs(g.gy(x, y));
-      int dx = 0, dy = 0;
-      if (ay * 128 <= ax * 53) dx = 1;        // within 22.5 degrees of horizontal
-      else if (ax * 128 <= ay * 53) dy = 1;   // within 22.5 degrees of vertical
-      else if ((g.gx(x, y) > 0) == (g.gy(x, y) > 0)) dx = 1, dy = 1;
-      else dx = 1, dy = -1;
-      if (m >= g.magnitude(x + dx, y + dy) && m > g.magnitude(x - dx, y - dy)) ridge(x, y) = 255;
-    }
-  }
-  return ridge;
+void clear_columns(GradientRow g, int from, int to) {
+  std::fill(g.gx + from, g.gx + to, 0.0f);
+  std::fill(g.gy + from, g.gy + to, 0.0f);
+  std::fill(g.magnitude + from, g.magnitude + to, 0.0f);
 }
 
+// Stage 3 on row y: a pixel stays (ridge 1) where its magnitude reaches the
+// threshold and peaks across the edge (the gradient direction quantised to 0, 45,
+// 90 or 135 degrees; strict on one side so that a plateau two pixels wide keeps
+// one). Branch-free, so that it vectorises. Columns 0 and w - 1 are left alone.
+KEYSTONE_ROW_LOOP void thin_row(GradientRow g, const float* __restrict above, const float* __restrict below,
+                                float threshold, int w, std::uint8_t* __restrict ridge) {
+  const float* __restrict gx = g.gx;
+  const float* __restrict gy = g.gy;
+  const float* __restrict m = g.magnitude;
+  for (int x = 1; x + 1 < w; ++x) {
+    const float ax = std::abs(gx[x]), ay = std::abs(gy[x]);
+    const bool horizontal = ay * 128 <= ax * 53;  // within 22.5 degrees of horizontal
+    const bool vertical = ax * 128 <= ay * 53;    // within 22.5 degrees of vertical
+    const bool falling = (gx[x] > 0) == (gy[x] > 0);  // along (1, 1) rather than (1, -1)
+    // The neighbours ahead (at +d) and behind (at -d) across the edge, picked from
+    // values all loaded, which the compiler can turn into vector blends.
+    const float right = m[x + 1], left = m[x - 1], up = above[x], down = below[x];
+    const float up_left = above[x - 1], up_right = above[x + 1], down_left = below[x - 1], down_right = below[x + 1];
+    const float diagonal_ahead = falling ? down_right : up_right;
+    const float diagonal_behind = falling ? up_left : down_left;
+    const float steep_ahead = vertical ? down : diagonal_ahead;
+    const float steep_behind = vertical ? up : diagonal_behind;
+    const float ahead = horizontal ? right : steep_ahead;
+    const float behind = horizontal ? left : steep_behind;
+    ridge[x] = static_cast<std::uint8_t>((m[x] >= threshold) & (m[x] >= ahead) & (m[x] > behind));
+  }
+}
+
+// What region growing reads of a thinned pixel, for the pixel and for every
+// neighbour it tries, kept apart from what only seeding and fitting read.
+struct RidgeDirection {
+  float ux, uy;  // unit gradient direction
+};
+struct RidgeFeatures {
+  int x;
+  float magnitude, gx, gy;
+};
+
+// Thinned pixels are numbered in scan order; rows are cut into blocks of kBlock
+// pixels, and a pixel's number is its block's first number plus its rank in the
+// block. A byte per pixel thus holds both whether it is a thinned pixel still free
+// to join a region (rank + 1) or not (0), and, with a small table, its number:
+// region growing reads that byte for every neighbour, so it should stay in cache.
+constexpr int kBlock = 64;
+
+struct RidgeMap {
+  int width = 0, blocks_per_row = 0;
+  std::vector<RidgeDirection> directions;  // by number
+  std::vector<RidgeFeatures> features;     // by number
+  std::vector<std::int32_t> block_first;   // number of each block's first thinned pixel, row by row
+  Image<std::uint8_t> rank;
+
+  std::int32_t number(int x, int y, std::uint8_t cell) const {
+    return block_first[static_cast<std::size_t>(y * blocks_per_row + x / kBlock)] + cell - 1;
+  }
+};
+
+// Appends the thinned pixels of row y (ridge flags) to the map.
+void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, std::vector<int>& columns, RidgeMap& map) {
+  // Branch-free compaction first: the flags are too irregular to predict.
+  int count = 0;
+  for (int x = 1; x + 1 < map.width; ++x) {
+    columns[static_cast<std::size_t>(count)] = x;
+    count += ridge[x];
+  }
+  std::int32_t* block_first = map.block_first.data() + static_cast<std::ptrdiff_t>(y) * map.blocks_per_row;
+  std::uint8_t* rank = map.rank.row(y);
+  int i = 0;
+  for (int block = 0; block < map.blocks_per_row; ++block) {
+    block_first[block] = static_cast<std::int32_t>(map.features.size());
+    for (int cell = 1; i < count && columns[static_cast<std::size_t>(i)] < (block + 1) * kBlock; ++i, ++cell) {
+      const int x = columns[static_cast<std::size_t>(i)];
+      const float m = g.magnitude[x];
+      rank[x] = static_cast<std::uint8_t>(cell);
+      map.directions.push_back({g.gx[x] / m, g.gy[x] / m});
+      map.features.push_back({x, m, g.gx[x], g.gy[x]});
+    }
+  }
+}
+
+// Stages 1 to 3, band by band, each stage's time summed over the bands.
+RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, LineTiming& timing) {
+  const int w = image.width(), h = image.height(), s = params.haar_scale;
+  RidgeMap map;
+  map.width = w;
+  map.blocks_per_row = (w + kBlock - 1) / kBlock;
+  map.rank = Image<std::uint8_t>(w, h, 0);
+  map.block_first.assign(static_cast<std::size_t>(map.blocks_per_row) * static_cast<std::size_t>(h), 0);
+  // Room for a thinned pixel per pixel: the lists never grow (no copies), and the
+  // pages they never reach cost nothing.
+  map.directions.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  map.features.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  // The band's gradient rows need table rows from s above its first row to s + 1
+  // below its last; thinning lags one row and needs one more row above it.
+  RowRing<std::uint32_t> table(kBand + 2 * s + 2, w + 1);
+  RowRing<float> gx(kBand + 2, w), gy(kBand + 2, w), magnitude(kBand + 2, w);
+  const auto gradient_row = [&](int y) { return GradientRow{gx.row(y), gy.row(y), magnitude.row(y)}; };
+  // The smallest float not below min_gradient: comparing floats against it is
+  // comparing against min_gradient.
+  float threshold = static_cast<float>(params.min_gradient);
+  if (threshold < params.min_gradient) threshold = std::nextafter(threshold, std::numeric_limits<float>::infinity());
+  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(w), 0);
+  std::vector<int> columns(static_cast<std::size_t>(w));
+  std::fill(table.row(0), table.row(0) + w + 1, 0u);
+  int table_rows = 1;  // rows 0 .. table_rows - 1 computed
+  Stopwatch stage;
+  for (int first = 0; first < h; first += kBand) {
+    const int end = std::min(first + kBand, h);
+    for (; table_rows <= std::min(end + s, h); ++table_rows) {
+      integral_row(image.row(table_rows - 1), table.row(table_rows - 1), table.row(table_rows), w);
+    }
+    timing.integral += stage.lap_ms();
+    for (int y = first; y < end; ++y) {
+      const GradientRow g = gradient_row(y);
+      if (y < s || y >= h - s) {
+        clear_columns(g, 0, w);
+        continue;
+      }
+      clear_columns(g, 0, s);
+      clear_columns(g, w - s, w);
+      haar_row(table.row(y - s), table.row(y), table.row(y + 1), table.row(y + s + 1), s, w, g);
+    }
+    timing.gradients += stage.lap_ms();
+    for (int y = std::max(first - 1, 1); y < std::min(end - 1, h - 1); ++y) {
+      thin_row(gradient_row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, w, ridge.data());
+      list_ridge_row(gradient_row(y), ridge.data(), y, columns, map);
+    }
+    timing.thinning += stage.lap_ms();
+  }
+  // Row h - 1 holds no thinned pixels: its blocks close the numbering.
+  std::fill(map.block_first.end() - map.blocks_per_row, map.block_first.end(),
+            static_cast<std::int32_t>(map.features.size()));
+  return map;
+}
+
+// A thinned pixel as region growing visits it.
 struct Pixel {
   int x, y;
+  std::int32_t index;  // in the RidgeMap's lists
 };
 
 // A line-support region's fit: weighted centroid, principal direction and the
@@ -93,17 +246,18 @@ struct Fit {
   double width = 0;
 };
 
-Fit fit_line(const std::vector<Pixel>& pixels, const Gradients& g) {
+Fit fit_line(std::span<const Pixel> region, const std::vector<RidgeFeatures>& features) {
   double sw = 0, sx = 0, sy = 0, sgx = 0, sgy = 0;
-  for (const Pixel& p : pixels) {
-    const double m = g.magnitude(p.x, p.y);
+  for (const Pixel p : region) {
+    const RidgeFeatures& f = features[static_cast<std::size_t>(p.index)];
+    const double m = f.magnitude;
     sw += m, sx += m * p.x, sy += m * p.y;
-    sgx += g.gx(p.x, p.y), sgy += g.gy(p.x, p.y);
+    sgx += f.gx, sgy += f.gy;
   }
   const double cx = sx / sw, cy = sy / sw;
   double cxx = 0, cxy = 0, cyy = 0;
-  for (const Pixel& p : pixels) {
-    const double m = g.magnitude(p.x, p.y), dx = p.x - cx, dy = p.y - cy;
+  for (const Pixel p : region) {
+    const double m = features[static_cast<std::size_t>(p.index)].magnitude, dx = p.x - cx, dy = p.y - cy;
     cxx += m * dx * dx, cxy += m * dx * dy, cyy += m * dy * dy;
   }
   // The principal axis of the weighted scatter is the line's direction.
@@ -114,7 +268,7 @@ Fit fit_line(const std::vector<Pixel>& pixels, const Gradients& g) {
   if (-uy * sgx + ux * sgy < 0) ux = -ux, uy = -uy;
   double t0 = 0, t1 = 0, spread = 0;
   bool first = true;
-  for (const Pixel& p : pixels) {
+  for (const Pixel p : region) {
     const double dx = p.x - cx, dy = p.y - cy;
     const double t = dx * ux + dy * uy, n = -dx * uy + dy * ux;
     spread += n * n;
@@ -127,73 +281,123 @@ Fit fit_line(const std::vector<Pixel>& pixels, const Gradients& g) {
   f.segment.p2 = {cx + t1 * ux, cy + t1 * uy};
   f.segment.angle = std::atan2(uy, ux);
   f.segment.length = t1 - t0;
-  f.segment.strength = sw / static_cast<double>(pixels.size());
-  f.segment.support = static_cast<int>(pixels.size());
-  f.width = std::sqrt(spread / static_cast<double>(pixels.size()));
+  f.segment.strength = sw / static_cast<double>(region.size());
+  f.segment.support = static_cast<int>(region.size());
+  f.width = std::sqrt(spread / static_cast<double>(region.size()));
   return f;
+}
+
+// No fitted line is longer than the diagonal of its region's bounding box, so a
+// region whose diagonal falls short of min_length needs no fit (the margin covers
+// the fit's rounding).
+bool may_reach(std::span<const Pixel> region, double min_length) {
+  int x0 = region[0].x, x1 = x0, y0 = region[0].y, y1 = y0;
+  for (const Pixel p : region) {
+    x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+  }
+  const double dx = x1 - x0, dy = y1 - y0;
+  return dx * dx + dy * dy >= min_length * min_length * (1 - 1e-9);
+}
+
+// Bit k (k = 3 (dy + 1) + dx + 1) set where the neighbour at (dx, dy) is free; the
+// centre's bit is never set.
+unsigned free_neighbours(const std::uint8_t* centre, int w) {
+  const std::uint8_t* a = centre - w - 1;
+  const std::uint8_t* c = centre - 1;
+  const std::uint8_t* b = centre + w - 1;
+  return static_cast<unsigned>((a[0] != 0) | (a[1] != 0) << 1 | (a[2] != 0) << 2 | (c[0] != 0) << 3 |
+                               (c[2] != 0) << 5 | (b[0] != 0) << 6 | (b[1] != 0) << 7 | (b[2] != 0) << 8);
 }
 
 // Stage 4: line-support regions grown from the strongest thinned pixels first, over
 // 8-connected thinned pixels whose gradient orientation stays within the tolerance
 // of the region's mean orientation. Orientations are compared as unit vectors
 // (dot product against cos(tolerance)), which needs no trigonometry per pixel.
-std::vector<LineSegment> segment(const Gradients& g, const Image<Gray8>& ridge, const LineParams& params) {
-  const int w = ridge.width(), h = ridge.height();
-  std::vector<Pixel> seeds;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (ridge(x, y) != 0) seeds.push_back({x, y});
-    }
-  }
+std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
+  const std::vector<RidgeDirection>& directions = map.directions;
+  const std::vector<RidgeFeatures>& features = map.features;
+  const int w = map.width, h = map.rank.height();
   // Strongest first, by a counting sort on the magnitude in quarter levels; scan
   // order within a bin keeps the result independent of any sort's tie-breaking.
   float strongest = 0;
-  for (const Pixel p : seeds) strongest = std::max(strongest, g.magnitude(p.x, p.y));
-  const auto bin = [&](Pixel p) { return static_cast<std::size_t>((strongest - g.magnitude(p.x, p.y)) * 4); };
-  std::vector<std::size_t> start(static_cast<std::size_t>(strongest * 4) + 2, 0);
-  for (const Pixel p : seeds) ++start[bin(p) + 1];
+  for (const RidgeFeatures& f : features) strongest = std::max(strongest, f.magnitude);
+  const auto bin = [&](const RidgeFeatures& f) {
+    return static_cast<std::size_t>(static_cast<int>((strongest - f.magnitude) * 4));
+  };
+  std::vector<std::int32_t> start(static_cast<std::size_t>(strongest * 4) + 2, 0);
+  for (const RidgeFeatures& f : features) ++start[bin(f) + 1];
   for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
-  std::vector<Pixel> ordered(seeds.size());
-  for (const Pixel p : seeds) ordered[start[bin(p)]++] = p;
-  seeds.swap(ordered);
-  const double min_cos = std::cos(params.angle_tolerance);
-  // Unit gradient directions, computed once per thinned pixel.
-  Image<float> ux(w, h, 0.0f), uy(w, h, 0.0f);
-  for (const Pixel p : seeds) {
-    const float m = g.magnitude(p.x, p.y);
-    ux(p.x, p.y) = g.gx(p.x, p.y) / m;
-    uy(p.x, p.y) = g.gy(p.x, p.y) / m;
+  struct Seed {
+    int x, y;
+  };
+  const std::unique_ptr<Seed[]> seeds = std::make_unique_for_overwrite<Seed[]>(features.size());
+  // The numbers of row y run up to the first of row y + 1.
+  for (int y = 1, i = 0; y + 1 < h; ++y) {
+    const std::int32_t end = map.block_first[static_cast<std::size_t>((y + 1) * map.blocks_per_row)];
+    for (; i < end; ++i) {
+      const RidgeFeatures& f = features[static_cast<std::size_t>(i)];
+      seeds[start[bin(f)]++] = {f.x, y};
+    }
   }
-  Image<std::uint8_t> used(w, h, 0);
-  std::vector<LineSegment> out;
-  std::vector<Pixel> region, stack;
-  for (const Pixel seed : seeds) {
-    if (used(seed.x, seed.y) != 0) continue;
-    region.clear();
-    used(seed.x, seed.y) = 1;
-    stack.push_back(seed);
+  const double min_cos = std::cos(params.angle_tolerance);
+  // Neighbour k of the 3x3 window (see free_neighbours): its offset in x and in y.
+  constexpr int kDx[9] = {-1, 0, 1, -1, 0, 1, -1, 0, 1};
+  constexpr int kDy[9] = {-1, -1, -1, 0, 0, 0, 1, 1, 1};
+  std::uint8_t* rank = map.rank.data();
+  // The region being grown fills `work` from the front, its pixels still to visit
+  // (a stack) from the back: together they never hold more than every pixel.
+  // Left uninitialised: most regions are small and touch only both ends.
+  const std::size_t bottom = features.size();
+  const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(bottom);
+  const auto grow = [&](const Seed seed, std::uint8_t& seed_cell) {
+    std::size_t region_size = 0, top = bottom;
+    work[--top] = {seed.x, seed.y, map.number(seed.x, seed.y, seed_cell)};
+    seed_cell = 0;
     Point2 sum{0, 0};
-    while (!stack.empty()) {
-      const Pixel p = stack.back();
-      stack.pop_back();
-      region.push_back(p);
-      sum.x += ux(p.x, p.y), sum.y += uy(p.x, p.y);
+    while (top != bottom) {
+      const Pixel p = work[top++];
+      work[region_size++] = p;
+      const RidgeDirection d = directions[static_cast<std::size_t>(p.index)];
+      sum.x += d.ux, sum.y += d.uy;
       // Compared against the mean direction times its length: no division per pixel.
       const double limit = min_cos * std::sqrt(sum.x * sum.x + sum.y * sum.y);
-      // Thinned pixels keep a one-pixel margin (see thin()), so neighbours are inside.
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = p.x + dx, y = p.y + dy;
-          if (ridge(x, y) == 0 || used(x, y) != 0) continue;
-          if (ux(x, y) * sum.x + uy(x, y) * sum.y < limit) continue;
-          used(x, y) = 1;
-          stack.push_back({x, y});
-        }
+      // Thinned pixels keep a one-pixel margin (see thin_row()), so neighbours are inside.
+      std::uint8_t* centre = rank + p.y * w + p.x;
+      for (unsigned mask = free_neighbours(centre, w); mask != 0; mask &= mask - 1) {
+        const int k = std::countr_zero(mask);
+        const int x = p.x + kDx[k], y = p.y + kDy[k];
+        std::uint8_t& cell = centre[kDy[k] * w + kDx[k]];
+        const Pixel q{x, y, map.number(x, y, cell)};
+        const RidgeDirection e = directions[static_cast<std::size_t>(q.index)];
+        if (e.ux * sum.x + e.uy * sum.y < limit) continue;
+        cell = 0;
+        work[--top] = q;
       }
     }
-    if (static_cast<double>(region.size()) < params.min_length * 0.5) continue;
-    const Fit f = fit_line(region, g);
-    if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);
+    return std::span<const Pixel>(work.get(), region_size);
+  };
+  std::vector<LineSegment> out;
+  // Most seeds were taken by a region grown from a stronger one, unpredictably: the
+  // seeds still free are picked a chunk at a time without branches, and of those
+  // only the few taken by a region grown within the chunk are skipped.
+  constexpr std::size_t kChunk = 64;
+  std::size_t free_seeds[kChunk];
+  for (std::size_t chunk = 0; chunk < features.size(); chunk += kChunk) {
+    std::size_t count = 0;
+    for (std::size_t i = chunk; i < std::min(chunk + kChunk, features.size()); ++i) {
+      free_seeds[count] = i;
+      count += rank[seeds[i].y * w + seeds[i].x] != 0;
+    }
+    for (std::size_t j = 0; j < count; ++j) {
+      const Seed seed = seeds[free_seeds[j]];
+      std::uint8_t& seed_cell = rank[seed.y * w + seed.x];
+      if (seed_cell == 0) continue;
+      const std::span<const Pixel> region = grow(seed, seed_cell);
+      if (static_cast<double>(region.size()) < params.min_length * 0.5) continue;
+      if (!may_reach(region, params.min_length)) continue;
+      const Fit f = fit_line(region, features);
+      if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);
+    }
   }
   return out;
 }
@@ -262,14 +466,10 @@ LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& par
   require(image.width() >= 2 * params.haar_scale + 3 && image.height() >= 2 * params.haar_scale + 3,
           "lines: image too small for the Haar scale");
   LineExtraction result;
-  Stopwatch total, stage;
-  const IntegralSum sums = integral_sum(image);
-  result.timing.integral = stage.lap_ms();
-  const Gradients g = haar_gradients(sums, params.haar_scale);
-  result.timing.gradients = stage.lap_ms();
-  const Image<Gray8> ridge = thin(g, params.min_gradient);
-  result.timing.thinning = stage.lap_ms();
-  std::vector<LineSegment> segments = segment(g, ridge, params);
+  Stopwatch total;
+  RidgeMap ridges = find_ridges(image, params, result.timing);
+  Stopwatch stage;
+  std::vector<LineSegment> segments = segment(ridges, params);
   result.timing.segmentation = stage.lap_ms();
   result.segments = clean_up(std::move(segments), params);
   result.timing.cleanup = stage.lap_ms();

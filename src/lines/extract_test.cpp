@@ -1,0 +1,99 @@
+// Line-segment extraction: a synthetic square, and the output on a real image
+// pinned so that speed work cannot change it unnoticed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <vector>
+
+#include "keystone/image.hpp"
+#include "keystone/io.hpp"
+#include "keystone/lines.hpp"
+
+namespace keystone {
+namespace {
+
+// A bright square (x, y in [30, 70)) on a dark background.
+Image<Gray8> square_image() {
+  Image<Gray8> image(100, 100, 50);
+  for (int y = 30; y < 70; ++y) {
+    for (int x = 30; x < 70; ++x) image(x, y) = 200;
+  }
+  return image;
+}
+
+// The gray level a few pixels to the right (side = 1) or left (side = -1) of a
+// segment's midpoint, looking from p1 to p2 with y down.
+int beside(const Image<Gray8>& image, const LineSegment& s, int side) {
+  const double ux = std::cos(s.angle), uy = std::sin(s.angle);
+  const double x = (s.p1.x + s.p2.x) / 2 - side * 3 * uy, y = (s.p1.y + s.p2.y) / 2 + side * 3 * ux;
+  return image(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
+}
+
+TEST(ExtractLines, SquareGivesItsFourSidesWithTheBrightSideOnTheRight) {
+  const Image<Gray8> image = square_image();
+  for (const int scale : {1, 2, 9}) {
+    LineParams params;
+    params.haar_scale = scale;
+    const LineExtraction lines = extract_lines(image, params);
+    ASSERT_EQ(lines.segments.size(), 4u) << "scale " << scale;
+    for (const LineSegment& s : lines.segments) {
+      EXPECT_GT(s.length, 30) << "scale " << scale;
+      EXPECT_NEAR(s.length, std::hypot(s.p2.x - s.p1.x, s.p2.y - s.p1.y), 1e-9);
+      const double turn = std::remainder(s.angle - std::atan2(s.p2.y - s.p1.y, s.p2.x - s.p1.x), 2 * std::numbers::pi);
+      EXPECT_NEAR(turn, 0, 1e-9);
+      EXPECT_EQ(beside(image, s, 1), 200) << "scale " << scale;
+      EXPECT_EQ(beside(image, s, -1), 50) << "scale " << scale;
+      // Sides lie on the edge between columns or rows 29 and 30, or 69 and 70.
+      const bool vertical = std::abs(s.p1.x - s.p2.x) < 1e-6;
+      const double across = vertical ? s.p1.x : s.p1.y;
+      EXPECT_TRUE(std::abs(across - 29.5) <= 0.5 || std::abs(across - 69.5) <= 0.5) << across;
+    }
+  }
+}
+
+TEST(ExtractLines, TimesEveryStage) {
+  const LineTiming t = extract_lines(square_image()).timing;
+  for (const double ms : {t.integral, t.gradients, t.thinning, t.segmentation, t.cleanup}) {
+    EXPECT_GE(ms, 0);
+    EXPECT_LE(ms, t.total);
+  }
+}
+
+// The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
+// recorded from the extraction before its speed work (commit 9c8e8fa), which kept
+// every operation that decides or rounds: the output is the same to the last bit.
+TEST(ExtractLines, AloeOutputIsPinned) {
+  const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
+  const Image<Gray8> image = downsample<Gray8>(read_gray8(path), 2);
+  ASSERT_EQ(image.width(), 641);
+  ASSERT_EQ(image.height(), 555);
+  const std::vector<LineSegment> segments = extract_lines(image).segments;
+  ASSERT_EQ(segments.size(), 716u);
+  long support = 0;
+  double length = 0, strength = 0;
+  for (const LineSegment& s : segments) support += s.support, length += s.length, strength += s.strength;
+  EXPECT_EQ(support, 13306);
+  EXPECT_NEAR(length, 11933.4936134191, 1e-6);
+  EXPECT_NEAR(strength, 27871.5490767908, 1e-6);
+  struct Pinned {
+    std::size_t index;
+    double x1, y1, x2, y2;
+    int support;
+  };
+  for (const Pinned& p : {Pinned{0, 209.000000, 323.000000, 192.000000, 323.000000, 18},
+                          Pinned{358, 556.971611, 15.899857, 567.940556, 12.790312, 12},
+                          Pinned{715, 313.010112, 538.854329, 295.000799, 539.067482, 19}}) {
+    const LineSegment& s = segments[p.index];
+    EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
+    EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
+    EXPECT_NEAR(s.p2.x, p.x2, 1e-6) << p.index;
+    EXPECT_NEAR(s.p2.y, p.y2, 1e-6) << p.index;
+    EXPECT_EQ(s.support, p.support) << p.index;
+  }
+}
+
+}  // namespace
+}  // namespace keystone
