@@ -133,7 +133,7 @@ nlohmann::json evaluate_lines(const std::vector<SceneRef>& scenes, const LineSte
                     {"width", s.left.width()},
                     {"height", s.left.height()},
                     {"max_disparity", params.max_disparity},
-                    {"dy", result.dy},
+                    {"dy", result.offset.dy},
                     {"matches", result.matches.size()},
                     {"evaluated", m.evaluated},
                     {"estimated", m.estimated},
@@ -144,7 +144,7 @@ nlohmann::json evaluate_lines(const std::vector<SceneRef>& scenes, const LineSte
                     {"mae", m.mae},
                     {"total_ms", result.timing.total}});
     std::printf("%-34s %6.0f %6.2f %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %8.2f\n", ref.name.c_str(), params.max_disparity,
-                result.dy, 100 * m.density, 100 * m.bad1, 100 * m.bad2, 100 * m.bad4, m.mae, result.timing.total);
+                result.offset.dy, 100 * m.density, 100 * m.bad1, 100 * m.bad2, 100 * m.bad4, m.mae, result.timing.total);
     pooled.evaluated += m.evaluated, pooled.estimated += m.estimated;
     const auto n = static_cast<double>(m.estimated);
     bad[0] += m.bad1 * n, bad[1] += m.bad2 * n, bad[2] += m.bad4 * n, abs_error += m.mae * n;

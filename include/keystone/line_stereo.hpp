@@ -3,9 +3,11 @@
 //
 // One frame goes through:
 //   1. extract_lines() on each view,
-//   2. the shake estimate: the vertical offset dy (left y - right y) that best
-//      aligns the two views' row profiles, searched within +-max_dy px, so cheap
-//      cameras that shake need no fixed epipolar lines,
+//   2. the shake estimate: the vertical offset (left y - right y), a shift and a
+//      slope across the image, that best aligns the two views' row profiles,
+//      searched within +-max_dy px, so cheap cameras that shake or turn need no
+//      fixed epipolar lines: each scanline is followed in the right view along
+//      y - offset(x),
 //   3. per horizontal band (a scanline every band_height rows), the segments
 //      crossing it, ordered by x, each described by the mean gray level of small
 //      boxes on its two sides (integral images), its direction and strength;
@@ -90,6 +92,16 @@ struct LineStereoParams {
   void validate() const;
 };
 
+// The vertical offset between the views (left y - right y) as a function of x: a
+// shift (dy at the image centre) and a slope, as a camera turned slightly about
+// its optical axis gives.
+struct VerticalOffset {
+  double dy = 0;      // px, at x = centre
+  double slope = 0;   // px per px
+  double centre = 0;  // x of the image centre
+  double at(double x) const { return dy + slope * (x - centre); }
+};
+
 // A matched pair over the rows both segments span (left image rows y_top..y_bottom).
 // Along a straight segment the disparity is linear in y: disparity_top at y_top,
 // disparity_bottom at y_bottom.
@@ -114,16 +126,17 @@ struct LineStereoTiming {
 struct LineStereoResult {
   std::vector<LineSegment> left, right;
   std::vector<LineMatch> matches;
-  double dy = 0;             // estimated vertical offset, left y - right y, px
+  VerticalOffset offset;     // estimated vertical offset, left y - right y
   Image<GrayF> disparity;    // left view, +inf where unknown
   Image<GrayF> confidence;   // the match's confidence on painted pixels, 0 elsewhere
   LineStereoTiming timing;
 };
 
-// Estimates the vertical offset (left y - right y) within +-max_dy px by aligning
-// the derivatives of the two views' row-mean profiles, to a tenth of a pixel. Rows
-// are means over the whole width, so horizontal disparity hardly changes them.
-double estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy);
+// Estimates the offset within +-max_dy px by aligning the derivatives of the two
+// views' row-mean profiles, the whole width for the shift and four vertical strips
+// for the slope, each peak refined between rows. Rows are means over many
+// columns, so horizontal disparity hardly changes them.
+VerticalOffset estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy);
 
 LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
                              const LineStereoParams& params = {});

@@ -17,12 +17,13 @@ nlohmann::json regions_report(const RegionStereoResult& result);
 // {"width","height","segments":[[x1,y1,x2,y2],...],"strength":[...],"timing_ms":{...,"total"}}
 nlohmann::json lines_report(const LineExtraction& lines, int width, int height);
 
-// {"width","height","method":"lines","dy","left_segments","right_segments","density",
+// {"width","height","method":"lines","dy","dy_slope","left_segments","right_segments","density",
 //  "matches":[{"left":[x1,y1,x2,y2],"right":[x1,y1,x2,y2],"disparity":[d1,d2],"votes",
 //  "cost","confidence"}],"timing_ms":{"lines","shake","matching","map","total"}}
 // Each match gives the matched parts of both segments, top end first, and the
-// disparity at those two ends (linear in between); density is the share of
-// pixels that got a disparity.
+// disparity at those two ends (linear in between); dy is the vertical offset
+// (left y - right y) at the image centre and dy_slope its change per px across;
+// density is the share of pixels that got a disparity.
 nlohmann::json line_stereo_report(const LineStereoResult& result);
 
 }  // namespace keystone

@@ -33,28 +33,31 @@ void LineStereoParams::validate() const {
           "line stereo: occluding_margin, occluding_clearance and surface_tolerance must be non-negative");
 }
 
-double estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy) {
-  require(left.width() == right.width() && left.height() == right.height(),
-          "line stereo: left and right images differ in size");
-  const int h = left.height();
-  if (max_dy <= 0 || h < 2 * max_dy + 8) return 0;
-  // Derivative of the row means: flat rows say nothing about vertical alignment.
-  auto profile = [](ImageView<const Gray8> image) {
-    std::vector<double> rows(static_cast<std::size_t>(image.height()));
+namespace {
+
+// The vertical offset (left y - right y) of the columns [x0, x1) of the two views:
+// the derivatives of their row-mean profiles (flat rows say nothing about vertical
+// alignment) correlated over +-max_dy rows, the peak refined by a parabola. score
+// receives the peak correlation.
+double column_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy, int x0, int x1,
+                     double& score) {
+  const auto profile = [&](ImageView<const Gray8> image) {
+    std::vector<double> d(static_cast<std::size_t>(image.height() - 1));
+    double previous = 0;
     for (int y = 0; y < image.height(); ++y) {
       const Gray8* p = image.row(y);
       std::uint64_t sum = 0;
-      for (int x = 0; x < image.width(); ++x) sum += p[x];
-      rows[static_cast<std::size_t>(y)] = static_cast<double>(sum) / image.width();
+      for (int x = x0; x < x1; ++x) sum += p[x];
+      const double mean = static_cast<double>(sum) / (x1 - x0);
+      if (y > 0) d[static_cast<std::size_t>(y - 1)] = mean - previous;
+      previous = mean;
     }
-    std::vector<double> d(rows.size() - 1);
-    for (std::size_t y = 0; y + 1 < rows.size(); ++y) d[y] = rows[y + 1] - rows[y];
     return d;
   };
   const std::vector<double> l = profile(left), r = profile(right);
   const int n = static_cast<int>(l.size());
   // Normalised correlation of l(y) with r(y - s) over the rows both cover.
-  auto correlation = [&](int s) {
+  const auto correlation = [&](int s) {
     double sl = 0, sr = 0, sll = 0, srr = 0, slr = 0;
     int count = 0;
     for (int y = std::max(max_dy, s); y < std::min(n - max_dy, n + s); ++y) {
@@ -65,19 +68,51 @@ double estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gra
     const double vl = sll - sl * sl / count, vr = srr - sr * sr / count;
     return vl > 0 && vr > 0 ? (slr - sl * sr / count) / std::sqrt(vl * vr) : -1.0;
   };
-  std::vector<double> score(static_cast<std::size_t>(2 * max_dy + 1));
+  std::vector<double> scores(static_cast<std::size_t>(2 * max_dy + 1));
+  const auto at = [&](int s) -> double& { return scores[static_cast<std::size_t>(s + max_dy)]; };
   int best = 0;
   for (int s = -max_dy; s <= max_dy; ++s) {
-    score[static_cast<std::size_t>(s + max_dy)] = correlation(s);
-    if (score[static_cast<std::size_t>(s + max_dy)] > score[static_cast<std::size_t>(best + max_dy)]) best = s;
+    at(s) = correlation(s);
+    if (at(s) > at(best)) best = s;
   }
+  score = at(best);
   if (best == -max_dy || best == max_dy) return best;
-  // A parabola through the peak and its neighbours places it between rows.
-  const double a = score[static_cast<std::size_t>(best + max_dy - 1)];
-  const double b = score[static_cast<std::size_t>(best + max_dy)];
-  const double c = score[static_cast<std::size_t>(best + max_dy + 1)];
-  const double curvature = a - 2 * b + c;
-  return curvature < 0 ? best + 0.5 * (a - c) / curvature : best;
+  const double curvature = at(best - 1) - 2 * at(best) + at(best + 1);
+  return curvature < 0 ? best + 0.5 * (at(best - 1) - at(best + 1)) / curvature : best;
+}
+
+constexpr int kOffsetStrips = 4;
+// A strip's offset counts when its profiles correlate at least this well.
+constexpr double kMinStripScore = 0.5;
+
+}  // namespace
+
+VerticalOffset estimate_vertical_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy) {
+  require(left.width() == right.width() && left.height() == right.height(),
+          "line stereo: left and right images differ in size");
+  const int w = left.width(), h = left.height();
+  VerticalOffset offset;
+  offset.centre = 0.5 * (w - 1);
+  if (max_dy <= 0 || h < 2 * max_dy + 8) return offset;
+  double score = 0;
+  offset.dy = column_offset(left, right, max_dy, 0, w, score);
+  if (w < 16 * kOffsetStrips) return offset;
+  // A camera turned about its axis shifts rows more on one side than the other:
+  // the offsets of vertical strips, fitted by a line across the image.
+  double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (int k = 0; k < kOffsetStrips; ++k) {
+    const int x0 = k * w / kOffsetStrips, x1 = (k + 1) * w / kOffsetStrips;
+    const double dy = column_offset(left, right, max_dy, x0, x1, score);
+    if (score < kMinStripScore) continue;
+    const double x = 0.5 * (x0 + x1 - 1) - offset.centre;
+    sw += score, sx += score * x, sy += score * dy, sxx += score * x * x, sxy += score * x * dy;
+  }
+  const double spread = sw * sxx - sx * sx;
+  if (sw > 0 && spread > 1e-9 * sw * sw) {
+    offset.slope = (sw * sxy - sx * sy) / spread;
+    offset.dy = (sy - offset.slope * sx) / sw;
+  }
+  return offset;
 }
 
 namespace {
@@ -90,6 +125,11 @@ struct RowLine {
   double x0 = 0, y0 = 0, dxdy = 0;  // x(y) = x0 + (y - y0) dxdy
   double side_offset = 0;           // horizontal distance from the line to the near edge of a side box
   double x_at(double y) const { return x0 + (y - y0) * dxdy; }
+  // Where the line meets the scanline of left row y in a view offset by o, the
+  // points (x, y - o.at(x)).
+  double x_on(double y, const VerticalOffset& o) const {
+    return (x0 + (y - o.dy + o.slope * o.centre - y0) * dxdy) / (1 + o.slope * dxdy);
+  }
 };
 
 std::vector<RowLine> row_lines(const std::vector<LineSegment>& segments, const LineStereoParams& p) {
@@ -122,19 +162,19 @@ class Describer {
   Describer(ImageView<const Gray8> image, const LineStereoParams& p)
       : sums_(integral_sum(image)), width_(p.side_width), half_height_(p.side_half_height) {}
 
-  // The crossings of row y (fractional in the right view) by the usable segments
-  // in candidates, sorted by x. Crossings whose side boxes leave the image are skipped.
-  void crossings(double y, const std::vector<int>& candidates, const std::vector<RowLine>& lines,
-                 std::vector<Crossing>& out) const {
+  // The crossings of the scanline of left row y, followed in this view along
+  // y - offset(x), by the usable segments in candidates, sorted by x. Crossings
+  // whose side boxes leave the image are skipped.
+  void crossings(double y, const VerticalOffset& offset, const std::vector<int>& candidates,
+                 const std::vector<RowLine>& lines, std::vector<Crossing>& out) const {
     out.clear();
-    const int row = static_cast<int>(std::lround(y));
-    if (row - half_height_ < 0 || row + half_height_ >= sums_.height()) return;
     const int rows = 2 * half_height_ + 1;
     const float norm = 1.0f / static_cast<float>(width_ * rows);
     for (const int i : candidates) {
       const RowLine& l = lines[static_cast<std::size_t>(i)];
-      if (y < l.y_min || y > l.y_max) continue;
-      const double x = l.x_at(y);
+      const double x = l.x_on(y, offset), here = y - offset.at(x);
+      const int row = static_cast<int>(std::lround(here));
+      if (here < l.y_min || here > l.y_max || row - half_height_ < 0 || row + half_height_ >= sums_.height()) continue;
       const int west_end = static_cast<int>(std::floor(x - l.side_offset));  // last column of the west box
       const int east_start = static_cast<int>(std::ceil(x + l.side_offset));
       if (west_end - width_ + 1 < 0 || east_start + width_ > sums_.width()) continue;
@@ -150,15 +190,17 @@ class Describer {
   int width_, half_height_;
 };
 
-// The segments that may cross each band's scanline, listed once per band.
+// The segments that may cross each band's scanline, listed once per band. A
+// view offset by o sees scanline k (left row k band_height + band_height / 2) at
+// that row minus o(x), somewhere between the offset's extremes across the width.
 std::vector<std::vector<int>> band_members(const std::vector<RowLine>& lines, int bands, int band_height,
-                                           double shift) {
+                                           const VerticalOffset& o, int width) {
   std::vector<std::vector<int>> members(static_cast<std::size_t>(bands));
+  const double low = std::min(o.at(0), o.at(width)), high = std::max(o.at(0), o.at(width));
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (!lines[i].usable) continue;
-    // Scanline k sits at left row k band_height + band_height / 2, right row that minus shift.
-    const auto first = static_cast<int>(std::ceil((lines[i].y_min + shift - band_height / 2) / band_height));
-    const auto last = static_cast<int>(std::floor((lines[i].y_max + shift - band_height / 2) / band_height));
+    const auto first = static_cast<int>(std::ceil((lines[i].y_min + low - band_height / 2) / band_height));
+    const auto last = static_cast<int>(std::floor((lines[i].y_max + high - band_height / 2) / band_height));
     for (int k = std::max(first, 0); k <= std::min(last, bands - 1); ++k) {
       members[static_cast<std::size_t>(k)].push_back(static_cast<int>(i));
     }
@@ -325,7 +367,8 @@ std::vector<int> favourites(const std::vector<PairTally>& pairs, std::size_t seg
 // The mutual favourites with enough votes, over the rows both segments span,
 // trimmed to where the disparity stays in range.
 std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const std::vector<RowLine>& left,
-                                         const std::vector<RowLine>& right, double dy, const LineStereoParams& p) {
+                                         const std::vector<RowLine>& right, const VerticalOffset& offset,
+                                         const LineStereoParams& p) {
   const std::vector<int> by_left = favourites(pairs, left.size(), true);
   const std::vector<int> by_right = favourites(pairs, right.size(), false);
   std::vector<LineMatch> out;
@@ -337,12 +380,16 @@ std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const
     }
     const RowLine& a = left[static_cast<std::size_t>(t.left)];
     const RowLine& b = right[static_cast<std::size_t>(t.right)];
-    // Left rows: y in the right view is y - dy. Extrapolate at most a band past the votes.
-    double top = std::max({a.y_min, b.y_min + dy, t.first_row - p.band_height});
-    double bottom = std::min({a.y_max, b.y_max + dy, t.last_row + p.band_height});
-    const auto disparity = [&](double y) { return a.x_at(y) - b.x_at(y - dy); };
+    // In left rows: where both segments meet the scanlines, extrapolated at most a
+    // band past the votes.
+    const auto right_row = [&](double y) { return y - offset.at(b.x_on(y, offset)); };
+    // The scanline meeting b at right row y_r is left row y_r + offset(x): rising with y_r.
+    const auto left_row_of = [&](double y_right) { return y_right + offset.at(b.x_at(y_right)); };
+    double top = std::max({a.y_min, left_row_of(b.y_min), t.first_row - p.band_height});
+    double bottom = std::min({a.y_max, left_row_of(b.y_max), t.last_row + p.band_height});
+    const auto disparity = [&](double y) { return a.x_at(y) - b.x_on(y, offset); };
     // The disparity is linear in y: keep the part of [top, bottom] inside the range.
-    const double slope = a.dxdy - b.dxdy;
+    const double slope = disparity(top + 1) - disparity(top);
     for (const double limit : {p.min_disparity, p.max_disparity}) {
       const double d_top = disparity(top), d_bottom = disparity(bottom);
       const bool top_out = limit == p.min_disparity ? d_top < limit : d_top > limit;
@@ -356,7 +403,7 @@ std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const
     LineMatch m;
     m.left = t.left, m.right = t.right;
     m.left_top = {a.x_at(top), top}, m.left_bottom = {a.x_at(bottom), bottom};
-    m.right_top = {b.x_at(top - dy), top - dy}, m.right_bottom = {b.x_at(bottom - dy), bottom - dy};
+    m.right_top = {b.x_on(top, offset), right_row(top)}, m.right_bottom = {b.x_on(bottom, offset), right_row(bottom)};
     m.disparity_top = disparity(top), m.disparity_bottom = disparity(bottom);
     m.votes = t.votes;
     m.cost = mean_cost;
@@ -389,7 +436,7 @@ float sample(ImageView<const Gray8> image, double x, double y) {
 // within verify_radius columns of the line (on its surface sides only) with the right pixels the disparity points at. Insensitive to
 // gain and offset between the cameras.
 double agreement(const LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageView<const Gray8> right,
-                 double dy, const LineStereoParams& p) {
+                 const VerticalOffset& offset, const LineStereoParams& p) {
   const int from = m.west_surface ? -p.verify_radius : 0;
   const int to = m.east_surface ? p.verify_radius : 0;
   const double span = m.left_bottom.y - m.left_top.y;
@@ -398,12 +445,13 @@ double agreement(const LineMatch& m, const RowLine& a, ImageView<const Gray8> le
   for (int y = static_cast<int>(std::ceil(m.left_top.y)); y <= static_cast<int>(std::floor(m.left_bottom.y)); ++y) {
     const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
     const double d = m.disparity_top + t * (m.disparity_bottom - m.disparity_top);
-    const double yr = y - dy;
-    if (y < 0 || y >= left.height() || yr < 0 || yr + 1 >= right.height()) continue;
+    if (y < 0 || y >= left.height()) continue;
     const int centre = static_cast<int>(std::lround(a.x_at(y)));
     for (int x = centre + from; x <= centre + to; ++x) {
-      const double xr = x - d;
-      if (x < 0 || x >= left.width() || xr < 0 || xr + 1 >= right.width()) continue;
+      const double xr = x - d, yr = y - offset.at(xr);
+      if (x < 0 || x >= left.width() || xr < 0 || xr + 1 >= right.width() || yr < 0 || yr + 1 >= right.height()) {
+        continue;
+      }
       const double l = left(x, y), r = sample(right, xr, yr);
       sl += l, sr += r, sll += l * l, srr += r * r, slr += l * r;
       ++n;
@@ -463,29 +511,32 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
   result.left = extract_lines(left, params.lines).segments;
   result.right = extract_lines(right, params.lines).segments;
   result.timing.lines = stage.lap_ms();
-  result.dy = estimate_vertical_offset(left, right, params.max_dy);
+  result.offset = estimate_vertical_offset(left, right, params.max_dy);
   result.timing.shake = stage.lap_ms();
 
   const std::vector<RowLine> left_lines = row_lines(result.left, params);
   const std::vector<RowLine> right_lines = row_lines(result.right, params);
   const int bands = left.height() / params.band_height;
-  const std::vector<std::vector<int>> left_members = band_members(left_lines, bands, params.band_height, 0.0);
-  const std::vector<std::vector<int>> right_members = band_members(right_lines, bands, params.band_height, result.dy);
+  const VerticalOffset none;
+  const std::vector<std::vector<int>> left_members =
+      band_members(left_lines, bands, params.band_height, none, left.width());
+  const std::vector<std::vector<int>> right_members =
+      band_members(right_lines, bands, params.band_height, result.offset, left.width());
   const Describer left_describer(left, params), right_describer(right, params);
   ScanlineMatcher matcher(params);
   std::vector<Crossing> left_crossings, right_crossings;
   std::vector<Vote> votes;
   for (int k = 0; k < bands; ++k) {
     const double row = k * params.band_height + params.band_height / 2;
-    left_describer.crossings(row, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
-    right_describer.crossings(row - result.dy, right_members[static_cast<std::size_t>(k)], right_lines,
+    left_describer.crossings(row, none, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
+    right_describer.crossings(row, result.offset, right_members[static_cast<std::size_t>(k)], right_lines,
                               right_crossings);
     matcher.match(left_crossings, right_crossings, result.left, result.right, row, votes);
   }
   result.matches = select_matches(tally(std::move(votes), params.surface_tolerance), left_lines, right_lines,
-                                  result.dy, params);
+                                  result.offset, params);
   std::erase_if(result.matches, [&](LineMatch& m) {
-    m.agreement = agreement(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.dy, params);
+    m.agreement = agreement(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.offset, params);
     return m.agreement < params.min_agreement || m.confidence < params.min_confidence;
   });
   result.timing.matching = stage.lap_ms();

@@ -94,7 +94,8 @@ LineStereoParams test_params() {
 TEST(LineStereo, MatchesSlantedStripesOfTwoSurfacesAtTheirDisparities) {
   const Scene s = render(0);
   const LineStereoResult r = line_stereo(s.left, s.right, test_params());
-  EXPECT_NEAR(r.dy, 0, 0.25);
+  EXPECT_NEAR(r.offset.dy, 0, 0.25);
+  EXPECT_NEAR(r.offset.slope, 0, 0.002);
   ASSERT_GE(r.matches.size(), 20u);
   int right_disparity = 0;
   for (const LineMatch& m : r.matches) {
@@ -120,7 +121,7 @@ TEST(LineStereo, MatchesSlantedStripesOfTwoSurfacesAtTheirDisparities) {
 TEST(LineStereo, EstimatesAndToleratesAVerticalShake) {
   for (const double shake : {-3.0, 2.0, 1.0}) {
     const Scene s = render(shake);
-    EXPECT_NEAR(estimate_vertical_offset(s.left, s.right, 4), shake, 0.3) << "shake " << shake;
+    EXPECT_NEAR(estimate_vertical_offset(s.left, s.right, 4).dy, shake, 0.3) << "shake " << shake;
     const LineStereoResult r = line_stereo(s.left, s.right, test_params());
     const MapQuality q = quality(r, s.truth);
     EXPECT_GT(q.estimated, kWidth * kHeight / 20) << "shake " << shake;
@@ -130,8 +131,8 @@ TEST(LineStereo, EstimatesAndToleratesAVerticalShake) {
 
 TEST(LineStereo, AShakeBeyondTheSearchRangeIsNotFound) {
   const Scene s = render(3);
-  EXPECT_LE(estimate_vertical_offset(s.left, s.right, 2), 2.0);
-  EXPECT_EQ(estimate_vertical_offset(s.left, s.right, 0), 0.0);
+  EXPECT_LE(estimate_vertical_offset(s.left, s.right, 2).dy, 2.0);
+  EXPECT_EQ(estimate_vertical_offset(s.left, s.right, 0).dy, 0.0);
 }
 
 TEST(LineStereo, DisparitiesStayInsideTheSearchRange) {
@@ -158,7 +159,7 @@ TEST(LineStereo, AFeaturelessPairGivesNoMatchesAndAnEmptyMap) {
   const Image<Gray8> flat(64, 48, 100);
   const LineStereoResult r = line_stereo(flat, flat);
   EXPECT_TRUE(r.matches.empty());
-  EXPECT_EQ(r.dy, 0.0);
+  EXPECT_EQ(r.offset.dy, 0.0);
   for (int y = 0; y < 48; ++y) {
     for (int x = 0; x < 64; ++x) EXPECT_FALSE(std::isfinite(r.disparity(x, y)));
   }
