@@ -79,6 +79,15 @@ struct RegionOutputs {
 std::vector<OutputFile> region_outputs(const RegionStereoResult& result, ImageView<const Rgb8> left,
                                        ImageView<const Rgb8> right, const RegionOutputs& outputs);
 
+// The line matcher's output files, each only when its path is set: JSON, the
+// disparity and confidence maps (PFM) and the matched segments over the left image
+// coloured by disparity up to max_disparity (PNG).
+struct LineStereoOutputs {
+  std::filesystem::path json, disparity, confidence, overlay;
+};
+std::vector<OutputFile> line_stereo_outputs(const LineStereoResult& result, ImageView<const Gray8> left,
+                                            double max_disparity, const LineStereoOutputs& outputs);
+
 // Prints a command's result; a failed write (a closed pipe, a full disk) is an error.
 void print_to_stdout(const std::string& text);
 

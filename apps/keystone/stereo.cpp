@@ -30,6 +30,18 @@ Image<Rgb8> draw_disparity_overlay(ImageView<const Gray8> left, const LineStereo
 
 }  // namespace
 
+std::vector<OutputFile> line_stereo_outputs(const LineStereoResult& result, ImageView<const Gray8> left,
+                                            double max_disparity, const LineStereoOutputs& outputs) {
+  std::vector<OutputFile> files;
+  if (!outputs.disparity.empty()) files.push_back({outputs.disparity, encode_pfm(result.disparity)});
+  if (!outputs.confidence.empty()) files.push_back({outputs.confidence, encode_pfm(result.confidence)});
+  if (!outputs.overlay.empty()) {
+    files.push_back({outputs.overlay, encode_png(draw_disparity_overlay(left, result, max_disparity))});
+  }
+  if (!outputs.json.empty()) files.push_back(text_file(outputs.json, line_stereo_report(result).dump() + "\n"));
+  return files;
+}
+
 void LineStereoOptions::add_to(CLI::App& cmd, bool with_range) {
   if (with_range) {
     cmd.add_option("--max-disparity", params.max_disparity, "largest disparity searched, px")->capture_default_str();
@@ -84,16 +96,9 @@ void add_stereo_command(CLI::App& app) {
                 std::to_string(left.height()) + " and " + std::to_string(right.width()) + "x" +
                 std::to_string(right.height()) + ")");
     const LineStereoResult result = line_stereo(left, right, params);
-    std::vector<OutputFile> files;
-    if (!args->disparity.empty()) files.push_back({args->disparity, encode_pfm(result.disparity)});
-    if (!args->confidence.empty()) files.push_back({args->confidence, encode_pfm(result.confidence)});
-    if (!args->overlay.empty()) {
-      files.push_back({args->overlay, encode_png(draw_disparity_overlay(left, result, params.max_disparity))});
-    }
-    const std::string json = line_stereo_report(result).dump() + "\n";
-    if (!args->json.empty()) files.push_back(text_file(args->json, json));
-    write_files_atomically(files);
-    if (args->json.empty()) print_to_stdout(json);
+    write_files_atomically(line_stereo_outputs(result, left, params.max_disparity,
+                                               {args->json, args->disparity, args->confidence, args->overlay}));
+    if (args->json.empty()) print_to_stdout(line_stereo_report(result).dump() + "\n");
   });
 }
 
