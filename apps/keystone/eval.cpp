@@ -119,8 +119,8 @@ double scene_disparity_range(const StereoScene& s) {
 nlohmann::json evaluate_lines(const std::vector<SceneRef>& scenes, const LineStereoParams& base,
                               bool max_disparity_given) {
   nlohmann::json rows = nlohmann::json::array();
-  DisparityMetrics pooled;
-  double bad[3] = {0, 0, 0}, abs_error = 0, time_ms = 0;
+  DisparityMetricsPool pool;
+  double time_ms = 0;
   std::printf("%-34s %6s %6s %8s %6s %6s %6s %6s %8s\n", "scene", "range", "dy", "density", "bad1", "bad2", "bad4", "mae",
               "ms");
   for (const SceneRef& ref : scenes) {
@@ -145,14 +145,10 @@ nlohmann::json evaluate_lines(const std::vector<SceneRef>& scenes, const LineSte
                     {"total_ms", result.timing.total}});
     std::printf("%-34s %6.0f %6.2f %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %8.2f\n", ref.name.c_str(), params.max_disparity,
                 result.offset.dy, 100 * m.density, 100 * m.bad1, 100 * m.bad2, 100 * m.bad4, m.mae, result.timing.total);
-    pooled.evaluated += m.evaluated, pooled.estimated += m.estimated;
-    const auto n = static_cast<double>(m.estimated);
-    bad[0] += m.bad1 * n, bad[1] += m.bad2 * n, bad[2] += m.bad4 * n, abs_error += m.mae * n;
+    pool.add(m);
     time_ms += result.timing.total;
   }
-  const auto n = static_cast<double>(std::max<std::int64_t>(pooled.estimated, 1));
-  pooled.density = pooled.evaluated > 0 ? static_cast<double>(pooled.estimated) / pooled.evaluated : 0.0;
-  pooled.bad1 = bad[0] / n, pooled.bad2 = bad[1] / n, pooled.bad4 = bad[2] / n, pooled.mae = abs_error / n;
+  const DisparityMetrics pooled = pool.pooled();
   std::printf("%-34s %6s %6s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %8.2f\n", "ALL (pooled pixels)", "", "",
               100 * pooled.density, 100 * pooled.bad1, 100 * pooled.bad2, 100 * pooled.bad4, pooled.mae, time_ms);
   return {{"method", "lines"},

@@ -162,22 +162,10 @@ double coverage(const Image<GrayF>& d) {
   return d.size() > 0 ? static_cast<double>(known) / d.size() : 0.0;
 }
 
-// Metrics pooled over the pixels of several scenes.
-struct Pool {
-  std::int64_t evaluated = 0, estimated = 0;
-  double bad1 = 0, bad2 = 0, bad4 = 0, abs_error = 0;  // weighted by estimated pixels
-  void add(const DisparityMetrics& m) {
-    evaluated += m.evaluated, estimated += m.estimated;
-    const auto n = static_cast<double>(m.estimated);
-    bad1 += m.bad1 * n, bad2 += m.bad2 * n, bad4 += m.bad4 * n, abs_error += m.mae * n;
-  }
-  double density() const { return evaluated > 0 ? static_cast<double>(estimated) / evaluated : 0.0; }
-  double mean(double sum) const { return estimated > 0 ? sum / static_cast<double>(estimated) : 0.0; }
-  nlohmann::json json() const {
-    return {{"evaluated", evaluated}, {"estimated", estimated}, {"density", density()}, {"bad1", mean(bad1)},
-            {"bad2", mean(bad2)},     {"bad4", mean(bad4)},     {"mae", mean(abs_error)}};
-  }
-};
+nlohmann::json metrics_json(const DisparityMetrics& m) {
+  return {{"evaluated", m.evaluated}, {"estimated", m.estimated}, {"density", m.density}, {"bad1", m.bad1},
+          {"bad2", m.bad2},           {"bad4", m.bad4},           {"mae", m.mae}};
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -221,7 +209,7 @@ void write_text(const std::string& path, const std::string& text) {
 void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std::vector<fs::path>& kitti) {
   const std::vector<NamedMethod> all = methods();
   nlohmann::json report = {{"scenes", nlohmann::json::array()}, {"kitti", nlohmann::json::array()}};
-  std::vector<Pool> pools(all.size());
+  std::vector<DisparityMetricsPool> pools(all.size());
   std::vector<std::vector<double>> ratios(all.size());  // time / StereoBM's, per scene
   std::vector<double> total_ms(all.size(), 0.0);
   std::printf("%-34s %-15s %8s %6s %6s %6s %6s %8s\n", "scene", "method", "density", "bad1", "bad2", "bad4", "mae",
@@ -235,8 +223,8 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
       pools[k].add(m);
       ms[k] = t.ms;
       total_ms[k] += t.ms;
-      row[all[k].name] = {{"density", m.density}, {"bad1", m.bad1}, {"bad2", m.bad2},
-                          {"bad4", m.bad4},       {"mae", m.mae},   {"ms", t.ms}};
+      row[all[k].name] = metrics_json(m);
+      row[all[k].name]["ms"] = t.ms;
       std::printf("%-34s %-15s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %8.2f\n", s.name.c_str(), all[k].name,
                   100 * m.density, 100 * m.bad1, 100 * m.bad2, 100 * m.bad4, m.mae, t.ms);
     }
@@ -259,11 +247,10 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
               "total ms", "time / BM (median)");
   nlohmann::json overall = nlohmann::json::object();
   for (std::size_t k = 0; k < all.size(); ++k) {
-    const Pool& p = pools[k];
-    std::printf("%-15s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %10.1f %14.3f\n", all[k].name, 100 * p.density(),
-                100 * p.mean(p.bad1), 100 * p.mean(p.bad2), 100 * p.mean(p.bad4), p.mean(p.abs_error), total_ms[k],
-                median(ratios[k]));
-    overall[all[k].name] = p.json();
+    const DisparityMetrics p = pools[k].pooled();
+    std::printf("%-15s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %10.1f %14.3f\n", all[k].name, 100 * p.density,
+                100 * p.bad1, 100 * p.bad2, 100 * p.bad4, p.mae, total_ms[k], median(ratios[k]));
+    overall[all[k].name] = metrics_json(p);
     overall[all[k].name]["total_ms"] = total_ms[k];
     overall[all[k].name]["median_time_ratio_to_bm"] = median(ratios[k]);
   }
@@ -314,14 +301,15 @@ void shake(const Args& args, const std::vector<LoadedScene>& scenes) {
   for (const Perturbation& p : perturbations) {
     nlohmann::json row = {{"perturbation", p.name}, {"shift_px", p.shift}, {"rotation_deg", p.degrees}};
     for (std::size_t k = 0; k < all.size(); ++k) {
-      Pool pool;
+      DisparityMetricsPool pool;
       for (const LoadedScene& s : scenes) {
         const Image<GrayF> d = all[k].run(s.left, perturbed(s.right, p), s.range);
         pool.add(evaluate_disparity(d, s.truth, s.evaluated));
       }
-      bad2[k].push_back(100 * pool.mean(pool.bad2));
-      density[k].push_back(100 * pool.density());
-      row[all[k].name] = pool.json();
+      const DisparityMetrics pooled = pool.pooled();
+      bad2[k].push_back(100 * pooled.bad2);
+      density[k].push_back(100 * pooled.density);
+      row[all[k].name] = metrics_json(pooled);
       row[all[k].name]["bad2_rise_points"] = bad2[k].back() - bad2[k].front();
       std::printf("%-16s %-15s %7.1f%% %5.1f%% %+9.1f\n", p.name.c_str(), all[k].name, density[k].back(),
                   bad2[k].back(), bad2[k].back() - bad2[k].front());

@@ -36,6 +36,17 @@ struct DisparityMetrics {
 DisparityMetrics evaluate_disparity(ImageView<const GrayF> estimate, ImageView<const GrayF> ground_truth,
                                     ImageView<const Gray8> evaluated);
 
+// The metrics of several maps pooled over all their pixels, as if one map: every
+// evaluated pixel of every scene counts once.
+class DisparityMetricsPool {
+ public:
+  void add(const DisparityMetrics& m);
+  DisparityMetrics pooled() const;
+
+ private:
+  DisparityMetrics sums_;  // bad-N and mae weighted by the estimated pixels
+};
+
 // How well the right image's colours agree with the left's: the mean absolute
 // difference over r, g, b between each evaluated left pixel and the right pixel
 // its ground-truth disparity points at (linearly interpolated along the row).

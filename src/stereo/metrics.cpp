@@ -1,4 +1,5 @@
 // Metrics of disparity maps against ground truth, for every stereo method.
+#include <algorithm>
 #include <cmath>
 
 #include "keystone/error.hpp"
@@ -59,6 +60,20 @@ double photometric_error(ImageView<const Rgb8> left, ImageView<const Rgb8> right
     }
   }
   return count > 0 ? total / (3.0 * static_cast<double>(count)) : 0.0;
+}
+
+void DisparityMetricsPool::add(const DisparityMetrics& m) {
+  sums_.evaluated += m.evaluated, sums_.estimated += m.estimated;
+  const auto n = static_cast<double>(m.estimated);
+  sums_.bad1 += m.bad1 * n, sums_.bad2 += m.bad2 * n, sums_.bad4 += m.bad4 * n, sums_.mae += m.mae * n;
+}
+
+DisparityMetrics DisparityMetricsPool::pooled() const {
+  DisparityMetrics m = sums_;
+  const auto n = static_cast<double>(std::max<std::int64_t>(m.estimated, 1));
+  m.density = m.evaluated > 0 ? static_cast<double>(m.estimated) / static_cast<double>(m.evaluated) : 0.0;
+  m.bad1 /= n, m.bad2 /= n, m.bad4 /= n, m.mae /= n;
+  return m;
 }
 
 }  // namespace keystone

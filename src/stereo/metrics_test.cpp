@@ -53,5 +53,24 @@ TEST(DisparityMetrics, RefusesMapsOfDifferentSizes) {
   EXPECT_THROW(evaluate_disparity(Image<GrayF>(3, 3), Image<GrayF>(3, 2), Image<Gray8>(3, 3)), InputError);
 }
 
+TEST(DisparityMetricsPool, PoolsPixelsNotScenes) {
+  // Scene a: 4 evaluated, 2 estimated, 1 of them bad-2; scene b: 2 evaluated, 2
+  // estimated, none bad. Pooled: 4 of 6 estimated, 1 of 4 bad (not the mean of 1/2 and 0).
+  DisparityMetrics a, b;
+  a.evaluated = 4, a.estimated = 2, a.bad1 = a.bad2 = 0.5, a.bad4 = 0, a.mae = 2;
+  b.evaluated = 2, b.estimated = 2, b.bad1 = b.bad2 = b.bad4 = 0, b.mae = 0.5;
+  DisparityMetricsPool pool;
+  EXPECT_EQ(pool.pooled().density, 0.0);
+  pool.add(a);
+  pool.add(b);
+  const DisparityMetrics m = pool.pooled();
+  EXPECT_EQ(m.evaluated, 6);
+  EXPECT_EQ(m.estimated, 4);
+  EXPECT_DOUBLE_EQ(m.density, 4.0 / 6.0);
+  EXPECT_DOUBLE_EQ(m.bad2, 0.25);
+  EXPECT_DOUBLE_EQ(m.bad4, 0.0);
+  EXPECT_DOUBLE_EQ(m.mae, (2 * 2 + 2 * 0.5) / 4.0);
+}
+
 }  // namespace
 }  // namespace keystone
