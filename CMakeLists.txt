@@ -26,6 +26,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
+pkg_check_modules(YAMLCPP REQUIRED IMPORTED_TARGET yaml-cpp)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 
@@ -35,11 +36,13 @@ list(FILTER KEYSTONE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
 add_library(keystone_lib STATIC ${KEYSTONE_SOURCES})
 set_target_properties(keystone_lib PROPERTIES OUTPUT_NAME keystone)
 target_include_directories(keystone_lib PUBLIC include PRIVATE src)
-target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG PkgConfig::TINYXML2)
+target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG PkgConfig::TINYXML2 PkgConfig::YAMLCPP)
 # The Haar detector must round like OpenCV's: no fused multiply-add contraction. Its
 # eight-lane kernel is built for AVX2 and chosen at run time.
 set_source_files_properties(src/faces/detect.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_source_files_properties(src/faces/first_stage_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+# The trainer evaluates features as the detector does, so its file rounds the same way.
+set_source_files_properties(src/faces/train_window.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # Line extraction: its row loops' square roots vectorise only without errno, and without
 # contraction every build (-march flags or not, AVX2 or not) finds the same segments.
 set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")

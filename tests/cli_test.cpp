@@ -15,6 +15,9 @@
 #include <utility>
 #include <vector>
 
+#include "keystone/calibration.hpp"
+#include "keystone/dataset.hpp"
+#include "keystone/face_scene.hpp"
 #include "keystone/image.hpp"
 #include "keystone/io.hpp"
 #include "test_support.hpp"
@@ -460,6 +463,59 @@ TEST_F(Cli, TrackGivesStableIdsThroughASequence) {
 TEST_F(Cli, TrackRefusesAnEmptySequence) {
   EXPECT_TRUE(is_input_error(run_keystone({"track", (dir_ / "nothing-*.png").string(), "--json", json_}), "no frames"));
   EXPECT_FALSE(fs::exists(json_));
+}
+
+// `keystone face-distance` on a rendered pair (a MIT+CMU face 1.5 m away, f = 700 px,
+// baseline 0.12 m) with an OpenCV YAML calibration, and its one-line refusals.
+TEST(CliFaceDistance, MeasuresARenderedFaceAndRefusesBadCalibrations) {
+  const fs::path boxes = data_root() / "faces" / "cmu-mit" / "boxes.txt";
+  const fs::path cascade = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_alt.xml";
+  if (!fs::exists(boxes)) GTEST_SKIP() << boxes << " is missing (the shared data set)";
+  if (!fs::exists(cascade)) GTEST_SKIP() << cascade << " is missing (Debian package opencv-data)";
+  std::vector<FaceCrop> faces = load_face_crops(boxes, 60);
+  std::erase_if(faces, [](const FaceCrop& f) { return f.source.find("cnn1260") == std::string::npos; });
+  ASSERT_EQ(faces.size(), 1u);
+  FaceSceneParams scene;
+  scene.supersampling = 2;
+  const FaceStereoPair pair = render_face_pair(faces[0], 1.5, scene);
+  const TempDir dir;
+  write_png(dir / "left.png", pair.left);
+  write_png(dir / "right.png", pair.right);
+  write_string(dir / "rig.yml",
+               "%YAML:1.0\n---\nP1: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n"
+               "   data: [ 700., 0., 319.5, 0., 0., 700., 239.5, 0., 0., 0., 1., 0. ]\n"
+               "P2: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n"
+               "   data: [ 700., 0., 319.5, -84., 0., 700., 239.5, 0., 0., 0., 1., 0. ]\n");
+  const std::string json = (dir / "faces.json").string(), overlay = (dir / "faces.png").string();
+  const std::vector<std::string> inputs = {"face-distance", (dir / "left.png").string(), (dir / "right.png").string(),
+                                           "--cascade", cascade.string()};
+  std::vector<std::string> args = inputs;
+  args.insert(args.end(), {"--calib", (dir / "rig.yml").string(), "--json", json, "--overlay", overlay});
+  const CommandResult run = run_keystone(args);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json report = nlohmann::json::parse(read_string(json));
+  EXPECT_EQ(report["width"], 640);
+  ASSERT_EQ(report["faces"].size(), 1u);
+  const nlohmann::json& face = report["faces"][0];
+  EXPECT_EQ(face["box"].size(), 4u);
+  EXPECT_NEAR(face["disparity"].get<double>(), pair.disparity, 0.5);
+  EXPECT_NEAR(face["distance_m"].get<double>(), 1.5, 0.045);
+  EXPECT_GT(face["confidence"].get<double>(), 0.3);
+  EXPECT_TRUE(report["timing_ms"]["total"].is_number());
+  EXPECT_EQ(read_rgb8(overlay).width(), 2 * 640);
+
+  write_string(dir / "bad.yml", "%YAML:1.0\n---\nM1: [1, 2\n");
+  std::vector<std::string> bad = inputs;
+  bad.insert(bad.end(), {"--calib", (dir / "bad.yml").string()});
+  EXPECT_TRUE(is_input_error(run_keystone(bad), "malformed YAML"));
+  std::vector<std::string> kitti_size = inputs;
+  write_string(dir / "kitti.txt",
+               "S_rect_00: 1.242000e+03 3.750000e+02\n"
+               "P_rect_00: 7.2e+02 0 6.0e+02 0 0 7.2e+02 1.7e+02 0 0 0 1 0\n"
+               "P_rect_01: 7.2e+02 0 6.0e+02 -3.8e+02 0 7.2e+02 1.7e+02 0 0 0 1 0\n");
+  kitti_size.insert(kitti_size.end(), {"--calib", (dir / "kitti.txt").string()});
+  EXPECT_TRUE(is_input_error(run_keystone(kitti_size), "not a resized copy"));
+  EXPECT_TRUE(is_input_error(run_keystone(inputs), "--calib"));
 }
 
 }  // namespace

@@ -23,6 +23,10 @@ void add_lines_command(CLI::App& app);
 void add_stereo_command(CLI::App& app);
 void add_track_command(CLI::App& app);
 void add_faces_command(CLI::App& app);
+void add_eval_faces_command(CLI::App& app);
+void add_train_cascade_command(CLI::App& app);
+// face-distance and eval-face-distance.
+void add_face_distance_commands(CLI::App& app);
 
 // Region pipeline options shared by regions, demo and eval. A tuning option given
 // on the command line overrides the preset's value; validate() then checks it.

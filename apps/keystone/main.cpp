@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   keystone::cli::add_stereo_command(app);
   keystone::cli::add_track_command(app);
   keystone::cli::add_faces_command(app);
+  keystone::cli::add_eval_faces_command(app);
+  keystone::cli::add_train_cascade_command(app);
+  keystone::cli::add_face_distance_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
