@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "keystone/faces.hpp"
 #include "keystone/io.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/lines.hpp"
@@ -65,6 +66,17 @@ struct LineStereoOptions {
 // The frames of a sequence: the images of a folder, or the files a glob matches,
 // sorted by name. None found is an InputError.
 std::vector<std::filesystem::path> sequence_frames(const std::string& sequence);
+
+// Haar detection options shared by faces, eval-faces and face-distance; box sizes
+// are square sides in px, 0 = no limit. with_max_size: whether --max-size is offered.
+struct FaceDetectOptions {
+  FaceDetectParams params;
+  int min_size = 0, max_size = 0;
+
+  void add_to(CLI::App& cmd, bool with_max_size = true);
+  // The parameters with the square sizes applied, validated.
+  FaceDetectParams validated() const;
+};
 
 // Refuses an output path whose folder does not exist or is not writable, so that a
 // command fails before doing its work rather than after.

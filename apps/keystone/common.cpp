@@ -66,6 +66,25 @@ RegionStereoParams RegionOptions::params() const {
   return p;
 }
 
+void FaceDetectOptions::add_to(CLI::App& cmd, bool with_max_size) {
+  cmd.add_option("--scale-factor", params.scale_factor, "detector: ratio between successive scales")
+      ->capture_default_str();
+  cmd.add_option("--min-neighbors", params.min_neighbors, "detector: raw hits a box needs beyond itself; 0 = raw hits")
+      ->capture_default_str();
+  cmd.add_option("--min-size", min_size, "detector: smallest box side, px (0 = no limit)")->capture_default_str();
+  if (with_max_size) {
+    cmd.add_option("--max-size", max_size, "detector: largest box side, px (0 = the image)")->capture_default_str();
+  }
+}
+
+FaceDetectParams FaceDetectOptions::validated() const {
+  FaceDetectParams p = params;
+  p.min_size = {min_size, min_size};
+  p.max_size = {max_size, max_size};
+  p.validate();
+  return p;
+}
+
 void check_output_path(const fs::path& path) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;

@@ -21,8 +21,7 @@ nlohmann::json boxes_json(const std::vector<Rect>& boxes) {
 void add_eval_faces_command(CLI::App& app) {
   struct Args {
     std::string boxes, root, cascade, negatives, json;
-    FaceDetectParams params;
-    int min_size = 0, max_size = 0;
+    FaceDetectOptions detection;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -34,21 +33,15 @@ void add_eval_faces_command(CLI::App& app) {
   cmd->add_option("--negatives", args->negatives,
                   "folder or glob of images without faces: every detection there is a false positive");
   cmd->add_option("--json", args->json, "write the report here (default: standard output)");
-  cmd->add_option("--scale-factor", args->params.scale_factor, "ratio between successive scales")->capture_default_str();
-  cmd->add_option("--min-neighbors", args->params.min_neighbors, "raw hits a box needs beyond itself")
-      ->capture_default_str();
-  cmd->add_option("--min-size", args->min_size, "smallest box side, px (0 = no limit)")->capture_default_str();
-  cmd->add_option("--max-size", args->max_size, "largest box side, px (0 = the image)")->capture_default_str();
+  args->detection.add_to(*cmd);
   cmd->callback([args] {
-    args->params.min_size = {args->min_size, args->min_size};
-    args->params.max_size = {args->max_size, args->max_size};
-    args->params.validate();
+    const FaceDetectParams params = args->detection.validated();
     if (!args->json.empty()) check_output_path(args->json);
     FaceDetector detector(load_haar_cascade(args->cascade));
     const std::vector<AnnotatedImage> annotated = read_face_annotations(args->boxes, args->root);
     const std::vector<std::filesystem::path> negatives =
         args->negatives.empty() ? std::vector<std::filesystem::path>{} : sequence_frames(args->negatives);
-    const FaceEvaluation e = evaluate_faces(detector, args->params, annotated, negatives);
+    const FaceEvaluation e = evaluate_faces(detector, params, annotated, negatives);
 
     nlohmann::json images = nlohmann::json::array();
     for (const FaceEvaluation::Entry& entry : e.images) {
@@ -65,10 +58,10 @@ void add_eval_faces_command(CLI::App& app) {
         {"rule", "a detection matches an unmatched face when IoU >= 0.5, or when the face's centre lies inside it "
                  "and their sides differ by at most a factor of 2; greedy, highest IoU first"},
         {"params",
-         {{"scale_factor", args->params.scale_factor},
-          {"min_neighbors", args->params.min_neighbors},
-          {"min_size", args->min_size},
-          {"max_size", args->max_size}}},
+         {{"scale_factor", params.scale_factor},
+          {"min_neighbors", params.min_neighbors},
+          {"min_size", args->detection.min_size},
+          {"max_size", args->detection.max_size}}},
         {"annotated_images", e.annotated_images},
         {"negative_images", e.negative_images},
         {"faces", e.total.faces},

@@ -24,14 +24,11 @@ constexpr const char* kDefaultCascade = "/usr/share/opencv4/haarcascades/haarcas
 // The options both commands share: detection and matching parameters.
 struct DistanceOptions {
   FaceDistanceParams params;
-  int min_size = 0;
+  FaceDetectOptions detection;
 
   void add_to(CLI::App& cmd) {
-    cmd.add_option("--scale-factor", params.detection.scale_factor, "detector: ratio between successive scales")
-        ->capture_default_str();
-    cmd.add_option("--min-neighbors", params.detection.min_neighbors, "detector: raw hits a box needs beyond itself")
-        ->capture_default_str();
-    cmd.add_option("--min-size", min_size, "detector: smallest box side, px (0 = no limit)")->capture_default_str();
+    detection.params = params.detection;
+    detection.add_to(cmd, false);
     cmd.add_option("--patch-fraction", params.patch_fraction, "side of the matched central patch, fraction of the box")
         ->capture_default_str();
     cmd.add_option("--max-disparity", params.max_disparity, "largest disparity searched, px (0 = the image allows)")
@@ -40,7 +37,7 @@ struct DistanceOptions {
         ->capture_default_str();
   }
   FaceDistanceParams validated() {
-    params.detection.min_size = {min_size, min_size};
+    params.detection = detection.validated();
     params.validate();
     return params;
   }

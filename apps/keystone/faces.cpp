@@ -12,8 +12,7 @@ namespace keystone::cli {
 void add_faces_command(CLI::App& app) {
   struct Args {
     std::string image, cascade, json, overlay;
-    FaceDetectParams params;
-    int min_size = 0, max_size = 0;
+    FaceDetectOptions detection;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("faces", "Objects (faces) found by a Haar cascade, as OpenCV's detectMultiScale finds them");
@@ -23,21 +22,15 @@ void add_faces_command(CLI::App& app) {
       ->required();
   cmd->add_option("--json", args->json, "write the boxes as JSON here (default: standard output)");
   cmd->add_option("--overlay", args->overlay, "write the boxes drawn over the image here (PNG)");
-  cmd->add_option("--scale-factor", args->params.scale_factor, "ratio between successive scales")->capture_default_str();
-  cmd->add_option("--min-neighbors", args->params.min_neighbors, "raw hits a box needs beyond itself; 0 = raw hits")
-      ->capture_default_str();
-  cmd->add_option("--min-size", args->min_size, "smallest box side, px (0 = no limit)")->capture_default_str();
-  cmd->add_option("--max-size", args->max_size, "largest box side, px (0 = the image)")->capture_default_str();
+  args->detection.add_to(*cmd);
   cmd->callback([args] {
-    args->params.min_size = {args->min_size, args->min_size};
-    args->params.max_size = {args->max_size, args->max_size};
-    args->params.validate();
+    const FaceDetectParams params = args->detection.validated();
     if (!args->json.empty()) check_output_path(args->json);
     if (!args->overlay.empty()) check_output_path(args->overlay);
     FaceDetector detector(load_haar_cascade(args->cascade));
     const Image<Gray8> gray = read_gray8(args->image);
     Stopwatch watch;
-    const std::vector<Rect> faces = detector.detect(gray, args->params);
+    const std::vector<Rect> faces = detector.detect(gray, params);
     const double total_ms = watch.lap_ms();
 
     nlohmann::json boxes = nlohmann::json::array();
