@@ -50,6 +50,10 @@ set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-f
 file(GLOB KEYSTONE_APP_SOURCES CONFIGURE_DEPENDS apps/keystone/*.cpp)
 add_executable(keystone ${KEYSTONE_APP_SOURCES})
 target_link_libraries(keystone PRIVATE keystone_lib CLI11::CLI11)
+# `keystone calibrate` uses OpenCV's calib3d; the library itself never links OpenCV.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+target_include_directories(keystone SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(keystone PRIVATE opencv_core opencv_imgproc opencv_calib3d)
 target_compile_definitions(keystone PRIVATE KEYSTONE_VERSION="${PROJECT_VERSION}")
 
 if(KEYSTONE_BUILD_TESTS)

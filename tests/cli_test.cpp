@@ -243,6 +243,7 @@ TEST(CliHelp, EveryCommandHasHelp) {
       {{"eval", "--help"}, "--data"},
       {{"stereo", "--help"}, "--max-dy"},
       {{"track", "--help"}, "SEQUENCE"},
+      {{"calibrate", "--help"}, "--board"},
   };
   for (const auto& [args, mention] : cases) {
     const CommandResult run = run_keystone(args);
@@ -516,6 +517,120 @@ TEST(CliFaceDistance, MeasuresARenderedFaceAndRefusesBadCalibrations) {
   kitti_size.insert(kitti_size.end(), {"--calib", (dir / "kitti.txt").string()});
   EXPECT_TRUE(is_input_error(run_keystone(kitti_size), "not a resized copy"));
   EXPECT_TRUE(is_input_error(run_keystone(inputs), "--calib"));
+}
+
+// ---- Depth, point clouds and calibration -------------------------------------------
+
+TEST_F(Cli, StereoWritesDepthAndAPointCloudFromTheCalibration) {
+  // f = 400 px, baseline 0.1 m: the scene's disparity of 8 px is 5 m away.
+  const std::string calib = (dir_ / "calib.txt").string();
+  write_string(calib, "cam0=[400 0 80; 0 400 60; 0 0 1]\ncam1=[400 0 80; 0 400 60; 0 0 1]\nbaseline=100\n"
+                      "width=160\nheight=120\n");
+  const std::string pfm = (dir_ / "lines.pfm").string(), depth = (dir_ / "depth.pfm").string(),
+                    cloud = (dir_ / "cloud.ply").string();
+  const CommandResult run = run_keystone({"stereo", left_, right_, "--max-disparity", "16", "--max-dy", "2",
+                                          "--disparity", pfm, "--calib", calib, "--depth", depth, "--cloud", cloud});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const Image<GrayF> disparity = read_pfm(pfm), metres = read_pfm(depth);
+  ASSERT_EQ(metres.width(), kWidth);
+  int known = 0;
+  for (std::size_t i = 0; i < metres.size(); ++i) {
+    const float d = disparity.data()[i], z = metres.data()[i];
+    EXPECT_EQ(std::isfinite(d), std::isfinite(z)) << "pixel " << i;
+    if (!std::isfinite(d)) continue;
+    ++known;
+    EXPECT_NEAR(z, 400 * 0.1 / d, 1e-4);
+  }
+  ASSERT_GT(known, 0);
+  // One vertex per known pixel.
+  const std::string ply = read_string(cloud);
+  EXPECT_EQ(ply.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
+  EXPECT_NE(ply.find("element vertex " + std::to_string(known) + "\n"), std::string::npos);
+  EXPECT_EQ(ply.size(), ply.find("end_header\n") + 11 + 15 * static_cast<std::size_t>(known));
+
+  // --depth needs --calib, and a calibration of other images is refused, writing nothing.
+  const std::string other = (dir_ / "other.txt").string();
+  write_string(other, "cam0=[400 0 80; 0 400 60; 0 0 1]\ndoffs=0\nbaseline=100\nwidth=160\nheight=160\n");
+  const std::string depth2 = (dir_ / "depth2.pfm").string();
+  EXPECT_TRUE(is_input_error(run_keystone({"stereo", left_, right_, "--depth", depth2}), "--calib"));
+  EXPECT_TRUE(is_input_error(run_keystone({"stereo", left_, right_, "--calib", other, "--depth", depth2}),
+                             "not a resized copy"));
+  EXPECT_FALSE(fs::exists(depth2));
+  expect_no_temporaries(dir_.path());
+}
+
+TEST(CliCalibrate, CalibratesTheOpencvDocPairsIntoAFileKeystoneReads) {
+  const fs::path data = "/usr/share/doc/opencv-doc/examples/data";
+  if (!fs::exists(data / "left01.jpg")) GTEST_SKIP() << data << " is missing (Debian package opencv-doc)";
+  const TempDir dir;
+  const std::string out = (dir / "calib.yml").string(), json = (dir / "calib.json").string();
+  const CommandResult run =
+      run_keystone({"calibrate", "--left", (data / "left[0-9]*.jpg").string(), "--right",
+                    (data / "right[0-9]*.jpg").string(), "--board", "9x6", "--square", "0.025", "--out", out,
+                    "--json", json});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out.rfind("rms ", 0), 0u) << run.out;
+  EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1);
+  const nlohmann::json report = nlohmann::json::parse(read_string(json));
+  EXPECT_GT(report["rms_px"].get<double>(), 0);
+  EXPECT_LT(report["rms_px"].get<double>(), 1.0);
+  EXPECT_EQ(report["image_size"], nlohmann::json({640, 480}));
+  EXPECT_EQ(report["pairs_used"].size() + report["pairs_skipped"].size(), 13u);
+  EXPECT_GE(report["pairs_used"].size(), 10u);
+  // Keystone's reader takes the file back: the rectified pair at the board's scale.
+  const std::string yaml = read_string(out);
+  for (const char* key : {"M1:", "D1:", "M2:", "D2:", "R:", "T:", "R1:", "R2:", "P1:", "P2:", "Q:", "imageSize:"})
+    EXPECT_NE(yaml.find(std::string("\n") + key), std::string::npos) << key;
+  const StereoCalibration c = read_calibration(out);
+  EXPECT_EQ(c.width, 640);
+  EXPECT_EQ(c.height, 480);
+  EXPECT_NEAR(c.fx, report["rectified"]["fx"].get<double>(), 1e-9);
+  EXPECT_NEAR(c.baseline_m, report["rectified"]["baseline_m"].get<double>(), 1e-12);
+  EXPECT_GT(c.fx, 300);
+  EXPECT_LT(c.fx, 1000);
+  EXPECT_EQ(c.doffs, 0);  // CALIB_ZERO_DISPARITY
+  EXPECT_EQ(dir.entries(), (std::set<std::string>{"calib.yml", "calib.json"}));
+}
+
+TEST(CliCalibrate, SkipsAndListsPairsWithoutABoard) {
+  const fs::path data = "/usr/share/doc/opencv-doc/examples/data";
+  if (!fs::exists(data / "left01.jpg")) GTEST_SKIP() << data << " is missing (Debian package opencv-doc)";
+  const TempDir left, right;
+  for (const char* n : {"01", "02", "03"}) {
+    fs::copy_file(data / ("left" + std::string(n) + ".jpg"), left / (std::string(n) + ".jpg"));
+    fs::copy_file(data / ("right" + std::string(n) + ".jpg"), right / (std::string(n) + ".jpg"));
+  }
+  write_png(left / "04.png", Image<Gray8>(640, 480, 128));
+  write_png(right / "04.png", Image<Gray8>(640, 480, 128));
+  const TempDir dir;
+  const std::string json = (dir / "calib.json").string();
+  const CommandResult run = run_keystone({"calibrate", "--left", left.path().string(), "--right",
+                                          right.path().string(), "--out", (dir / "calib.yml").string(),
+                                          "--json", json});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("over 3 of 4 pairs; board not found in 04.png / 04.png"), std::string::npos) << run.out;
+  const nlohmann::json report = nlohmann::json::parse(read_string(json));
+  ASSERT_EQ(report["pairs_skipped"].size(), 1u);
+  EXPECT_EQ(report["pairs_skipped"][0][0], (left / "04.png").string());
+}
+
+TEST(CliCalibrate, RefusesFewerThanThreeBoards) {
+  const TempDir dir;
+  for (int i = 0; i < 3; ++i) {
+    write_png(dir / ("left" + std::to_string(i) + ".png"), render_view(0));
+    write_png(dir / ("right" + std::to_string(i) + ".png"), render_view(kDisparity));
+  }
+  const std::string out = (dir / "calib.yml").string();
+  EXPECT_TRUE(is_input_error(run_keystone({"calibrate", "--left", (dir / "left*.png").string(), "--right",
+                                           (dir / "right*.png").string(), "--out", out}),
+                             "found in both views of 0 of 3 pairs"));
+  EXPECT_TRUE(is_input_error(run_keystone({"calibrate", "--left", (dir / "left*.png").string(), "--right",
+                                           (dir / "right0.png").string(), "--out", out}),
+                             "pair up"));
+  EXPECT_TRUE(is_input_error(run_keystone({"calibrate", "--left", (dir / "left*.png").string(), "--right",
+                                           (dir / "right*.png").string(), "--board", "9by6", "--out", out}),
+                             "--board"));
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace

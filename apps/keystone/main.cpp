@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   keystone::cli::add_eval_faces_command(app);
   keystone::cli::add_train_cascade_command(app);
   keystone::cli::add_face_distance_commands(app);
+  keystone::cli::add_calibrate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -3,6 +3,8 @@
 #include <numbers>
 
 #include "commands.hpp"
+#include "keystone/calibration.hpp"
+#include "keystone/depth.hpp"
 #include "keystone/draw.hpp"
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
@@ -71,7 +73,7 @@ LineStereoParams LineStereoOptions::validated() const {
 
 void add_stereo_command(CLI::App& app) {
   struct Args {
-    std::string left, right, method = "lines", disparity, json, confidence, overlay;
+    std::string left, right, method = "lines", disparity, json, confidence, overlay, calib, depth, cloud;
     LineStereoOptions options;
   };
   auto args = std::make_shared<Args>();
@@ -83,10 +85,20 @@ void add_stereo_command(CLI::App& app) {
   cmd->add_option("--json", args->json, "write the matched segments as JSON here (default: standard output)");
   cmd->add_option("--confidence", args->confidence, "write the per-pixel confidence here (PFM, 0 = unknown)");
   cmd->add_option("--overlay", args->overlay, "write the matched segments over the left image here (PNG)");
+  CLI::Option* calib = cmd->add_option(
+      "--calib", args->calib, "calibration of the rectified pair (Middlebury calib.txt, KITTI, OpenCV YAML / XML)");
+  cmd->add_option("--depth", args->depth,
+                  "write the depth map here (PFM, metres along the left optical axis, +inf = unknown)")
+      ->needs(calib);
+  cmd->add_option("--cloud", args->cloud,
+                  "write the point cloud here (binary PLY with colour; metres, left camera frame: "
+                  "x right, y down, z forward)")
+      ->needs(calib);
   args->options.add_to(*cmd);
   cmd->callback([args] {
     const LineStereoParams params = args->options.validated();
-    for (const std::string* path : {&args->disparity, &args->json, &args->confidence, &args->overlay}) {
+    for (const std::string* path :
+         {&args->disparity, &args->json, &args->confidence, &args->overlay, &args->depth, &args->cloud}) {
       if (!path->empty()) check_output_path(*path);
     }
     const Image<Gray8> left = read_gray8(args->left);
@@ -95,9 +107,19 @@ void add_stereo_command(CLI::App& app) {
             args->left + " and " + args->right + ": the images differ in size (" + std::to_string(left.width()) + "x" +
                 std::to_string(left.height()) + " and " + std::to_string(right.width()) + "x" +
                 std::to_string(right.height()) + ")");
+    // Read before matching, so that a calibration that does not fit fails fast.
+    const StereoCalibration calibration =
+        args->calib.empty() ? StereoCalibration{}
+                            : read_calibration(args->calib).for_image_size(left.width(), left.height(), args->calib);
     const LineStereoResult result = line_stereo(left, right, params);
-    write_files_atomically(line_stereo_outputs(result, left, params.max_disparity,
-                                               {args->json, args->disparity, args->confidence, args->overlay}));
+    std::vector<OutputFile> files = line_stereo_outputs(result, left, params.max_disparity,
+                                                        {args->json, args->disparity, args->confidence, args->overlay});
+    if (!args->depth.empty())
+      files.push_back({args->depth, encode_pfm(disparity_to_depth(result.disparity, calibration, args->calib))});
+    if (!args->cloud.empty())
+      files.push_back(
+          {args->cloud, encode_ply(point_cloud(result.disparity, read_rgb8(args->left), calibration, args->calib))});
+    write_files_atomically(files);
     if (args->json.empty()) print_to_stdout(line_stereo_report(result).dump() + "\n");
   });
 }
