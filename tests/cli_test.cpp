@@ -491,7 +491,8 @@ TEST(CliFaceDistance, MeasuresARenderedFaceAndRefusesBadCalibrations) {
   const std::vector<std::string> inputs = {"face-distance", (dir / "left.png").string(), (dir / "right.png").string(),
                                            "--cascade", cascade.string()};
   std::vector<std::string> args = inputs;
-  args.insert(args.end(), {"--calib", (dir / "rig.yml").string(), "--json", json, "--overlay", overlay});
+  args.insert(args.end(), {"--calib", (dir / "rig.yml").string(), "--json", json, "--overlay", overlay,
+                           "--approach", "1.0"});
   const CommandResult run = run_keystone(args);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json report = nlohmann::json::parse(read_string(json));
@@ -504,6 +505,13 @@ TEST(CliFaceDistance, MeasuresARenderedFaceAndRefusesBadCalibrations) {
   EXPECT_GT(face["confidence"].get<double>(), 0.3);
   EXPECT_TRUE(report["timing_ms"]["total"].is_number());
   EXPECT_EQ(read_rgb8(overlay).width(), 2 * 640);
+  // 1.5 m away with 1 m wanted: forwards, at most the default limit.
+  const nlohmann::json& command = report["approach"];
+  EXPECT_EQ(command["target"], 0);
+  EXPECT_NEAR(command["distance_error_m"].get<double>(), 0.5, 0.05);
+  EXPECT_GT(command["forward_m_s"].get<double>(), 0.0);
+  EXPECT_LE(command["forward_m_s"].get<double>(), 0.5);
+  EXPECT_TRUE(command["turn_rad_s"].is_number());
 
   write_string(dir / "bad.yml", "%YAML:1.0\n---\nM1: [1, 2\n");
   std::vector<std::string> bad = inputs;

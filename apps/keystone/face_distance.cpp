@@ -79,6 +79,7 @@ void add_face_distance(CLI::App& app) {
   struct Args {
     std::string left, right, calib, cascade = kDefaultCascade, json, overlay;
     DistanceOptions options;
+    ApproachParams approach;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("face-distance", "Distance in metres to each face in a rectified stereo pair");
@@ -90,8 +91,15 @@ void add_face_distance(CLI::App& app) {
   cmd->add_option("--json", args->json, "write the faces as JSON here (default: standard output)");
   cmd->add_option("--overlay", args->overlay, "write both views with the boxes and matched patches here (PNG)");
   args->options.add_to(*cmd);
-  cmd->callback([args] {
+  CLI::Option* approach_given =
+      cmd->add_option("--approach", args->approach.desired_distance_m,
+                      "the distance to keep from the nearest face, m: the JSON then carries forward and turn commands");
+  cmd->add_option("--max-forward", args->approach.max_forward, "approach: largest forward speed, m/s")
+      ->capture_default_str();
+  cmd->add_option("--max-turn", args->approach.max_turn, "approach: largest turn rate, rad/s")->capture_default_str();
+  cmd->callback([args, approach_given] {
     const FaceDistanceParams params = args->options.validated();
+    args->approach.validate();
     if (!args->json.empty()) check_output_path(args->json);
     if (!args->overlay.empty()) check_output_path(args->overlay);
     const StereoCalibration file_calibration = read_calibration(args->calib);
@@ -106,7 +114,7 @@ void add_face_distance(CLI::App& app) {
 
     nlohmann::json list = nlohmann::json::array();
     for (const FaceDistance& f : faces) list.push_back(face_json(f));
-    const nlohmann::json report = {
+    nlohmann::json report = {
         {"width", left.width()},
         {"height", left.height()},
         {"calibration",
@@ -114,6 +122,15 @@ void add_face_distance(CLI::App& app) {
           {"baseline_m", calibration.baseline_m}, {"doffs", calibration.doffs}}},
         {"faces", std::move(list)},
         {"timing_ms", {{"total", total_ms}}}};
+    if (approach_given->count() > 0) {
+      const ApproachCommand c = approach(faces, calibration, args->approach);
+      report["approach"] = {{"desired_distance_m", args->approach.desired_distance_m},
+                            {"target", c.target},
+                            {"distance_error_m", c.distance_error_m},
+                            {"bearing_rad", c.bearing_rad},
+                            {"forward_m_s", c.forward},
+                            {"turn_rad_s", c.turn}};
+    }
     std::vector<OutputFile> files;
     if (!args->overlay.empty()) files.push_back({args->overlay, encode_png(draw_distance_overlay(left, right, faces))});
     const std::string json = report.dump() + "\n";

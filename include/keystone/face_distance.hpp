@@ -68,4 +68,29 @@ std::vector<FaceDistance> face_distances(FaceDetector& detector, ImageView<const
                                          ImageView<const Gray8> right, const StereoCalibration& calibration,
                                          const FaceDistanceParams& params = {});
 
+// The approach behaviour: drive towards the nearest measured face until it is
+// desired_distance_m away, turning to keep it ahead. A proportional controller
+// on the distance error and on the face's bearing, each command clamped.
+struct ApproachParams {
+  double desired_distance_m = 1.0;
+  double forward_gain = 0.5;    // (m/s) per metre of distance error
+  double turn_gain = 1.5;       // (rad/s) per radian of bearing
+  double max_forward = 0.5;     // m/s, forwards and backwards
+  double max_turn = 1.0;        // rad/s, either way
+  double min_confidence = 0.1;  // faces whose match is less sure are not followed
+
+  void validate() const;
+};
+
+struct ApproachCommand {
+  int target = -1;              // index of the face followed; -1 = none (stand still)
+  double distance_error_m = 0;  // its distance minus the desired one
+  double bearing_rad = 0;       // angle of its centre from the optical axis, positive to the right
+  double forward = 0;           // m/s, positive forwards
+  double turn = 0;              // rad/s, positive to the left (counter-clockwise seen from above)
+};
+
+ApproachCommand approach(const std::vector<FaceDistance>& faces, const StereoCalibration& calibration,
+                         const ApproachParams& params = {});
+
 }  // namespace keystone

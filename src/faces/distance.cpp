@@ -150,4 +150,33 @@ std::vector<FaceDistance> face_distances(FaceDetector& detector, ImageView<const
   return faces;
 }
 
+void ApproachParams::validate() const {
+  require(desired_distance_m > 0, "approach: the desired distance must be positive");
+  require(forward_gain >= 0 && turn_gain >= 0, "approach: gains must be non-negative");
+  require(max_forward >= 0 && max_turn >= 0, "approach: command limits must be non-negative");
+  require(min_confidence >= 0 && min_confidence <= 1, "approach: min_confidence must be in [0, 1]");
+}
+
+ApproachCommand approach(const std::vector<FaceDistance>& faces, const StereoCalibration& calibration,
+                         const ApproachParams& params) {
+  params.validate();
+  ApproachCommand command;
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const FaceDistance& f = faces[i];
+    if (!f.match.found || f.match.confidence < params.min_confidence || !std::isfinite(f.distance_m)) continue;
+    if (command.target < 0 || f.distance_m < faces[static_cast<std::size_t>(command.target)].distance_m) {
+      command.target = static_cast<int>(i);
+    }
+  }
+  if (command.target < 0) return command;
+  const FaceDistance& f = faces[static_cast<std::size_t>(command.target)];
+  const double centre_x = f.box.x + 0.5 * (f.box.width - 1);
+  command.distance_error_m = f.distance_m - params.desired_distance_m;
+  command.bearing_rad = std::atan2(centre_x - calibration.cx, calibration.fx);
+  command.forward = std::clamp(params.forward_gain * command.distance_error_m, -params.max_forward, params.max_forward);
+  // A face to the right (positive bearing) needs a clockwise, negative turn.
+  command.turn = std::clamp(-params.turn_gain * command.bearing_rad, -params.max_turn, params.max_turn);
+  return command;
+}
+
 }  // namespace keystone

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <random>
 
+#include "keystone/calibration.hpp"
 #include "keystone/dataset.hpp"
+#include "keystone/error.hpp"
 #include "keystone/face_distance.hpp"
 #include "keystone/face_scene.hpp"
 #include "test_support.hpp"
@@ -111,6 +113,49 @@ TEST(FaceDistance, PatchIsTheCentreOfTheBox) {
 
 // The rendered pair's face plane sits at its nominal disparity: matching the
 // annotated box itself (no detector) recovers it.
+// Two measured faces for the approach controller: camera fx 500, cx 319.5.
+std::vector<FaceDistance> two_faces(double near_m, double far_m) {
+  std::vector<FaceDistance> faces(2);
+  faces[0].box = {400, 100, 60, 60}, faces[0].distance_m = far_m;
+  faces[1].box = {100, 100, 40, 40}, faces[1].distance_m = near_m;
+  for (FaceDistance& f : faces) f.match.found = true, f.match.confidence = 0.8;
+  return faces;
+}
+
+StereoCalibration approach_camera() {
+  StereoCalibration c;
+  c.fx = c.fy = 500, c.cx = 319.5, c.cy = 239.5, c.baseline_m = 0.1;
+  return c;
+}
+
+TEST(Approach, FollowsTheNearestFaceProportionallyWithinLimits) {
+  ApproachParams p;
+  p.desired_distance_m = 1.0;
+  const ApproachCommand c = approach(two_faces(1.4, 3.0), approach_camera(), p);
+  EXPECT_EQ(c.target, 1);
+  EXPECT_NEAR(c.distance_error_m, 0.4, 1e-12);
+  EXPECT_NEAR(c.forward, p.forward_gain * 0.4, 1e-12);
+  // Its centre (119.5) lies left of the axis: a positive (counter-clockwise) turn.
+  EXPECT_NEAR(c.bearing_rad, std::atan2(119.5 - 319.5, 500.0), 1e-12);
+  EXPECT_GT(c.turn, 0);
+  EXPECT_LE(c.turn, p.max_turn);
+  // Far away: the speed is clamped; too close: it backs off.
+  EXPECT_DOUBLE_EQ(approach(two_faces(9.0, 12.0), approach_camera(), p).forward, p.max_forward);
+  EXPECT_LT(approach(two_faces(0.6, 3.0), approach_camera(), p).forward, 0);
+}
+
+TEST(Approach, StandsStillWithoutAConfidentFace) {
+  std::vector<FaceDistance> faces = two_faces(1.4, 3.0);
+  for (FaceDistance& f : faces) f.match.confidence = 0.01;
+  const ApproachCommand c = approach(faces, approach_camera());
+  EXPECT_EQ(c.target, -1);
+  EXPECT_EQ(c.forward, 0);
+  EXPECT_EQ(c.turn, 0);
+  ApproachParams bad;
+  bad.desired_distance_m = 0;
+  EXPECT_THROW(approach(faces, approach_camera(), bad), InputError);
+}
+
 TEST(FaceScene, RendersTheFaceAtItsDisparity) {
   FaceCrop crop;
   crop.image = Image<Gray8>(120, 120);
