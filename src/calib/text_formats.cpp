@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "calib/parse.hpp"
+#include "core/text_lines.hpp"
 #include "keystone/calibration.hpp"
 
 namespace keystone {
@@ -19,20 +20,13 @@ using calib::fail;
 // such); a key given twice is refused, since which one is meant is unknowable.
 std::map<std::string, std::string_view> key_values(std::string_view text, char separator, const std::string& name) {
   std::map<std::string, std::string_view> values;
-  std::size_t start = 0;
-  int line_number = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_number;
+  for_each_line(text, [&](std::string_view line, int line_number) {
     const std::size_t at = line.find(separator);
-    if (at == std::string_view::npos) continue;
+    if (at == std::string_view::npos) return;
     const std::string key(calib::trim(line.substr(0, at)));
     if (!values.emplace(key, calib::trim(line.substr(at + 1))).second)
       fail(name, "line " + std::to_string(line_number) + ": " + key + " is given twice");
-  }
+  });
   return values;
 }
 

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <string>
 
+#include "core/text_lines.hpp"
 #include "keystone/annotations.hpp"
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
@@ -56,14 +57,7 @@ std::vector<AnnotatedImage> parse_dlib_xml(std::string_view text, const std::str
 
 std::vector<AnnotatedImage> parse_box_list(std::string_view text, const std::string& name, const fs::path& root) {
   std::vector<AnnotatedImage> out;
-  int line_number = 0;
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_number;
+  for_each_line(text, [&](std::string_view line, int line_number) {
     const auto fail = [&](const std::string& what) -> void {
       throw InputError(name + ":" + std::to_string(line_number) + ": " + what);
     };
@@ -75,7 +69,7 @@ std::vector<AnnotatedImage> parse_box_list(std::string_view text, const std::str
       if (j > i) tokens.emplace_back(line.substr(i, j - i));
       i = j;
     }
-    if (tokens.empty() || tokens[0].starts_with('#')) continue;
+    if (tokens.empty() || tokens[0].starts_with('#')) return;
     const auto integer = [&](std::size_t k, const char* what) {
       int value = 0;
       const std::string_view t = tokens[k];
@@ -98,7 +92,7 @@ std::vector<AnnotatedImage> parse_box_list(std::string_view text, const std::str
       entry.boxes.push_back(r);
     }
     out.push_back(std::move(entry));
-  }
+  });
   return out;
 }
 
