@@ -33,6 +33,7 @@ find_package(CLI11 REQUIRED)
 # The library: every stage family in src/<family>/, tests beside the code as *_test.cpp.
 file(GLOB_RECURSE KEYSTONE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER KEYSTONE_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+list(FILTER KEYSTONE_SOURCES EXCLUDE REGEX "/src/camera/")
 add_library(keystone_lib STATIC ${KEYSTONE_SOURCES})
 set_target_properties(keystone_lib PROPERTIES OUTPUT_NAME keystone)
 target_include_directories(keystone_lib PUBLIC include PRIVATE src)
@@ -47,9 +48,19 @@ set_source_files_properties(src/faces/train_window.cpp PROPERTIES COMPILE_OPTION
 # contraction every build (-march flags or not, AVX2 or not) finds the same segments.
 set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 
+# Frame sources and rectification (src/camera/) use OpenCV's videoio and calib3d:
+# they are a library of their own, so that keystone_lib never links OpenCV.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d videoio)
+file(GLOB KEYSTONE_CAMERA_SOURCES CONFIGURE_DEPENDS src/camera/*.cpp)
+list(FILTER KEYSTONE_CAMERA_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+add_library(keystone_camera STATIC ${KEYSTONE_CAMERA_SOURCES})
+target_include_directories(keystone_camera PRIVATE src)
+target_include_directories(keystone_camera SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(keystone_camera PUBLIC keystone_lib PRIVATE opencv_core opencv_imgproc opencv_calib3d opencv_videoio)
+
 file(GLOB KEYSTONE_APP_SOURCES CONFIGURE_DEPENDS apps/keystone/*.cpp)
 add_executable(keystone ${KEYSTONE_APP_SOURCES})
-target_link_libraries(keystone PRIVATE keystone_lib CLI11::CLI11)
+target_link_libraries(keystone PRIVATE keystone_lib keystone_camera CLI11::CLI11)
 # `keystone calibrate` uses OpenCV's calib3d; the library itself never links OpenCV.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
 target_include_directories(keystone SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -63,7 +74,7 @@ if(KEYSTONE_BUILD_TESTS)
   list(FILTER KEYSTONE_TEST_SOURCES EXCLUDE REGEX "_peer_test\\.cpp$")
   add_executable(keystone_tests ${KEYSTONE_TEST_SOURCES})
   target_include_directories(keystone_tests PRIVATE src tests)
-  target_link_libraries(keystone_tests PRIVATE keystone_lib GTest::gtest GTest::gtest_main)
+  target_link_libraries(keystone_tests PRIVATE keystone_lib keystone_camera GTest::gtest GTest::gtest_main)
   target_compile_definitions(keystone_tests PRIVATE
     KEYSTONE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     KEYSTONE_BINARY="$<TARGET_FILE:keystone>")

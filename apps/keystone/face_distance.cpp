@@ -13,6 +13,7 @@
 #include "keystone/face_distance.hpp"
 #include "keystone/face_scene.hpp"
 #include "keystone/io.hpp"
+#include "keystone/report.hpp"
 #include "keystone/timing.hpp"
 
 namespace keystone::cli {
@@ -42,22 +43,6 @@ struct DistanceOptions {
     return params;
   }
 };
-
-nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
-
-nlohmann::json box_json(Rect r) { return {r.x, r.y, r.width, r.height}; }
-
-nlohmann::json face_json(const FaceDistance& f) {
-  const bool found = f.match.found;
-  return {{"box", box_json(f.box)},
-          {"patch", box_json(f.patch)},
-          {"disparity", found ? nlohmann::json(f.match.disparity) : nlohmann::json()},
-          {"dy", found ? nlohmann::json(f.match.dy) : nlohmann::json()},
-          {"distance_m", number_or_null(f.distance_m)},
-          {"confidence", f.match.confidence},
-          {"zncc", f.match.score},
-          {"second_zncc", f.match.second_score}};
-}
 
 // Both views side by side; in the right one each face's patch where it matched.
 Image<Rgb8> draw_distance_overlay(ImageView<const Gray8> left, ImageView<const Gray8> right,
@@ -113,7 +98,7 @@ void add_face_distance(CLI::App& app) {
     const double total_ms = watch.lap_ms();
 
     nlohmann::json list = nlohmann::json::array();
-    for (const FaceDistance& f : faces) list.push_back(face_json(f));
+    for (const FaceDistance& f : faces) list.push_back(face_distance_report(f));
     nlohmann::json report = {
         {"width", left.width()},
         {"height", left.height()},

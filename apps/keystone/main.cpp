@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   keystone::cli::add_train_cascade_command(app);
   keystone::cli::add_face_distance_commands(app);
   keystone::cli::add_calibrate_command(app);
+  keystone::cli::add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

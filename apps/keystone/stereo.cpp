@@ -22,10 +22,8 @@ constexpr double kDegree = std::numbers::pi / 180;
 Image<Rgb8> draw_disparity_overlay(ImageView<const Gray8> left, const LineStereoResult& result, double max_disparity) {
   Image<Rgb8> canvas = to_rgb(left);
   for (const LineMatch& m : result.matches) {
-    const double t = std::clamp(0.5 * (m.disparity_top + m.disparity_bottom) / max_disparity, 0.0, 1.0);
-    const Rgb8 color{static_cast<std::uint8_t>(255 * t), static_cast<std::uint8_t>(255 * (1 - std::abs(2 * t - 1))),
-                     static_cast<std::uint8_t>(255 * (1 - t))};
-    draw_line(canvas, m.left_top.x, m.left_top.y, m.left_bottom.x, m.left_bottom.y, color);
+    draw_line(canvas, m.left_top.x, m.left_top.y, m.left_bottom.x, m.left_bottom.y,
+              disparity_color(0.5 * (m.disparity_top + m.disparity_bottom), max_disparity));
   }
   return canvas;
 }

@@ -10,6 +10,9 @@ namespace keystone {
 // A distinct, saturated colour for label i (golden-ratio hue steps).
 Rgb8 label_color(int i);
 
+// Disparity as colour, blue at 0 to green to red at max_disparity (clamped).
+Rgb8 disparity_color(double disparity, double max_disparity);
+
 // Pixels outside the image are clipped. Coordinates are pixel centres.
 void draw_line(ImageView<Rgb8> image, double x0, double y0, double x1, double y1, Rgb8 color);
 void draw_polygon(ImageView<Rgb8> image, const std::vector<double>& xy, Rgb8 color);  // x0,y0,x1,y1,... closed

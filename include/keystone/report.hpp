@@ -2,8 +2,10 @@
 // outside the project rely on them.
 #pragma once
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "keystone/face_distance.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/regions.hpp"
@@ -25,5 +27,12 @@ nlohmann::json lines_report(const LineExtraction& lines, int width, int height);
 // (left y - right y) at the image centre and dy_slope its change per px across;
 // density is the share of pixels that got a disparity.
 nlohmann::json line_stereo_report(const LineStereoResult& result);
+
+// A number, or null when it is not finite (JSON has no infinity).
+inline nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
+
+// {"box":[x,y,w,h],"patch":[x,y,w,h],"disparity","dy","distance_m","confidence",
+//  "zncc","second_zncc"}; disparity, dy and distance_m are null when unmeasured.
+nlohmann::json face_distance_report(const FaceDistance& face);
 
 }  // namespace keystone

@@ -1,11 +1,11 @@
 // OpenCV FileStorage calibrations, YAML (yaml-cpp) and XML (tinyxml2). Both are read
 // into the same table of named matrices, from which one function builds the
 // calibration, so the two syntaxes cannot drift apart in what they accept.
+#include "calib/opencv_storage.hpp"
+
 #include <tinyxml2.h>
-#include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <map>
 #include <optional>
 
 #include "calib/parse.hpp"
@@ -13,21 +13,15 @@
 
 namespace keystone {
 
+namespace calib {
+
 namespace {
 
-using calib::fail;
-
-struct Matrix {
-  int rows = 0, cols = 0;
-  std::vector<double> values;  // row-major
-  double at(int r, int c) const { return values[static_cast<std::size_t>(r * cols + c)]; }
-};
-
-// Only these keys are read; the rest of a file (R, E, F, Q, R1, R2, D1, D2, ...) is
-// not needed for a rectified pair's depth.
-const std::vector<std::string> kUsedKeys = {"M1", "M2", "T", "P1", "P2", "imageSize", "image_size", "image_width",
-                                            "image_height"};
-using Storage = std::map<std::string, Matrix>;
+// Only these keys are read: the rectified pair's depth needs M1, M2, T, P1, P2 and
+// the size; the raw rig (keystone/rig.hpp) also D1, D2, R, R1, R2. The rest of a
+// file (E, F, Q, rms, ...) is not needed.
+const std::vector<std::string> kUsedKeys = {"M1", "M2", "D1", "D2", "R", "T", "R1", "R2", "P1", "P2",
+                                            "imageSize", "image_size", "image_width", "image_height"};
 
 // OpenCV's element type codes (a single channel only: calibrations are never packed).
 bool is_opencv_depth(const std::string& dt) { return dt.size() == 1 && std::string("ucwsifd").find(dt[0]) != std::string::npos; }
@@ -48,12 +42,16 @@ Matrix row_vector(std::vector<double> values, const std::string& name, const std
   return {1, count, std::move(values)};
 }
 
+}  // namespace
+
 // ---- YAML --------------------------------------------------------------------------
 
 double yaml_number(const YAML::Node& node, const std::string& name, const std::string& what) {
   if (!node.IsScalar()) fail(name, what + ": expected a number");
-  return calib::parse_number(node.Scalar(), name, what);
+  return parse_number(node.Scalar(), name, what);
 }
+
+namespace {
 
 int yaml_int(const YAML::Node& map, const char* field, const std::string& name, const std::string& key) {
   const YAML::Node node = map[field];
@@ -62,6 +60,8 @@ int yaml_int(const YAML::Node& map, const char* field, const std::string& name, 
   if (value != std::floor(value) || std::abs(value) > 1e6) fail(name, key + " " + field + ": expected an integer");
   return static_cast<int>(value);
 }
+
+}  // namespace
 
 std::vector<double> yaml_numbers(const YAML::Node& sequence, const std::string& name, const std::string& what) {
   if (!sequence.IsSequence()) fail(name, what + ": expected a sequence of numbers [a, b, ...]");
@@ -73,11 +73,12 @@ std::vector<double> yaml_numbers(const YAML::Node& sequence, const std::string& 
 
 Matrix yaml_matrix(const YAML::Node& node, const std::string& name, const std::string& key) {
   if (node.IsMap()) {
+    // ROS camera_info and EuRoC matrices have no dt: their values are doubles.
     const YAML::Node dt = node["dt"], data = node["data"];
-    if (!dt || !dt.IsScalar()) fail(name, key + ": an opencv-matrix needs dt");
-    if (!data) fail(name, key + ": an opencv-matrix needs data");
-    return checked_matrix(yaml_int(node, "rows", name, key), yaml_int(node, "cols", name, key), dt.Scalar(),
-                          yaml_numbers(data, name, key + " data"), name, key);
+    if (dt && !dt.IsScalar()) fail(name, key + ": dt must be a type letter");
+    if (!data) fail(name, key + ": a matrix needs data");
+    return checked_matrix(yaml_int(node, "rows", name, key), yaml_int(node, "cols", name, key),
+                          dt ? dt.Scalar() : "d", yaml_numbers(data, name, key + " data"), name, key);
   }
   if (node.IsSequence()) return row_vector(yaml_numbers(node, name, key), name, key);
   return row_vector({yaml_number(node, name, key)}, name, key);
@@ -92,6 +93,8 @@ YAML::Node load_yaml(std::string_view text, const std::string& name) {
     fail(name, "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
 }
+
+namespace {
 
 Storage read_yaml(std::string_view text, const std::string& name) {
   // Const, so that looking a key up never adds it.
@@ -148,6 +151,12 @@ Storage read_xml(std::string_view text, const std::string& name) {
   return storage;
 }
 
+}  // namespace
+
+Storage read_opencv_storage(std::string_view text, const std::string& name) {
+  return trim(text).starts_with("<") ? read_xml(text, name) : read_yaml(text, name);
+}
+
 // ---- From matrices to the calibration ----------------------------------------------
 
 const Matrix* lookup(const Storage& storage, const std::string& key) {
@@ -162,6 +171,8 @@ const Matrix& shaped(const Matrix* m, int rows, int cols, const std::string& nam
                    std::to_string(m->rows) + "x" + std::to_string(m->cols));
   return *m;
 }
+
+namespace {
 
 void read_image_size(const Storage& storage, StereoCalibration& c, const std::string& name) {
   for (const char* key : {"imageSize", "image_size"}) {
@@ -220,12 +231,14 @@ StereoCalibration from_storage(const Storage& storage, const std::string& name) 
 
 }  // namespace
 
+}  // namespace calib
+
 StereoCalibration parse_opencv_yaml_calibration(std::string_view text, const std::string& name) {
-  return from_storage(read_yaml(text, name), name);
+  return calib::from_storage(calib::read_yaml(text, name), name);
 }
 
 StereoCalibration parse_opencv_xml_calibration(std::string_view text, const std::string& name) {
-  return from_storage(read_xml(text, name), name);
+  return calib::from_storage(calib::read_xml(text, name), name);
 }
 
 }  // namespace keystone

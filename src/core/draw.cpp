@@ -20,6 +20,12 @@ Rgb8 label_color(int i) {
   }
 }
 
+Rgb8 disparity_color(double disparity, double max_disparity) {
+  const double t = std::clamp(disparity / max_disparity, 0.0, 1.0);
+  return {static_cast<std::uint8_t>(255 * t), static_cast<std::uint8_t>(255 * (1 - std::abs(2 * t - 1))),
+          static_cast<std::uint8_t>(255 * (1 - t))};
+}
+
 void draw_line(ImageView<Rgb8> image, double x0, double y0, double x1, double y1, Rgb8 color) {
   const double steps = std::ceil(std::max(std::abs(x1 - x0), std::abs(y1 - y0)));
   if (!std::isfinite(steps) || steps > 1e6) return;

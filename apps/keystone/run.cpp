@@ -1,0 +1,377 @@
+// `keystone run`: the live loop. Frames from a source, rectified when the
+// calibration describes raw cameras, every chosen perception on each, a JSON line
+// per frame, progress with per-stage timing and the sustained frame rate.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "keystone/camera.hpp"
+#include "keystone/error.hpp"
+#include "keystone/io.hpp"
+#include "keystone/pipeline.hpp"
+#include "keystone/timing.hpp"
+
+namespace keystone::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void request_stop(int signal) { g_stop_signal = signal; }
+
+// Ctrl-C and SIGTERM end the loop after the frame in hand; the handlers the
+// process had are restored afterwards.
+class StopOnSignal {
+ public:
+  StopOnSignal() {
+    g_stop_signal = 0;
+    previous_int_ = std::signal(SIGINT, request_stop);
+    previous_term_ = std::signal(SIGTERM, request_stop);
+  }
+  ~StopOnSignal() {
+    std::signal(SIGINT, previous_int_);
+    std::signal(SIGTERM, previous_term_);
+  }
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+  bool requested() const { return g_stop_signal != 0; }
+
+ private:
+  void (*previous_int_)(int) = SIG_DFL;
+  void (*previous_term_)(int) = SIG_DFL;
+};
+
+// One JSON record per line, each flushed whole. The file grows as
+// `frames.jsonl.part` and is renamed on finish(), so an earlier run's file stays
+// until a new one is complete; a failed write cuts the file back to its last
+// whole line.
+class JsonLinesFile {
+ public:
+  explicit JsonLinesFile(fs::path path) : path_(std::move(path)), partial_(path_.string() + ".part") {
+    file_ = std::fopen(partial_.c_str(), "wb");
+    require(file_ != nullptr, partial_.string() + ": cannot create the file");
+  }
+  // Whatever ends the run, the records so far are kept, complete.
+  ~JsonLinesFile() {
+    try {
+      finish();
+    } catch (const std::exception&) {
+      // A destructor must not throw; finish() explicitly to learn of a failure.
+    }
+  }
+  JsonLinesFile(const JsonLinesFile&) = delete;
+  JsonLinesFile& operator=(const JsonLinesFile&) = delete;
+
+  void write(const nlohmann::json& record) {
+    const std::string line = record.dump() + "\n";
+    if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0) {
+      std::fclose(file_);
+      file_ = nullptr;
+      std::error_code ec;
+      fs::resize_file(partial_, written_, ec);
+      throw InputError(partial_.string() + ": write failed (disk full?); kept the " + std::to_string(lines_) +
+                       " complete records");
+    }
+    written_ += line.size();
+    ++lines_;
+  }
+
+  // Deletes the file when it holds no record: a run that processed nothing leaves nothing.
+  void finish() {
+    if (file_ == nullptr) return;
+    if (lines_ == 0) {
+      std::fclose(file_);
+      file_ = nullptr;
+      std::error_code ec;
+      fs::remove(partial_, ec);
+      return;
+    }
+    const bool closed = std::fclose(file_) == 0;
+    file_ = nullptr;
+    require(closed, partial_.string() + ": write failed on close");
+    std::error_code ec;
+    fs::rename(partial_, path_, ec);
+    require(!ec, path_.string() + ": cannot finish the file: " + ec.message());
+  }
+
+ private:
+  fs::path path_, partial_;
+  std::FILE* file_ = nullptr;
+  std::uintmax_t written_ = 0;
+  std::int64_t lines_ = 0;
+};
+
+// CPU time the process has used, s: on a shared machine a steadier measure of the
+// work per frame than the wall clock.
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) { return double(t.tv_sec) + double(t.tv_usec) * 1e-6; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
+// Per-stage times of every frame, for the progress lines and the summary.
+class StageTimes {
+ public:
+  void add(const nlohmann::json& timing_ms) {
+    for (const auto& [stage, ms] : timing_ms.items()) all_[stage].push_back(ms.get<double>());
+  }
+  // Medians over the frames since `first`.
+  nlohmann::json medians(std::size_t first = 0) const {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& [stage, values] : all_) {
+      if (values.size() > first)
+        out[stage] = median({values.begin() + static_cast<std::ptrdiff_t>(first), values.end()});
+    }
+    return out;
+  }
+  std::size_t frames() const { return all_.empty() ? 0 : all_.begin()->second.size(); }
+
+ private:
+  std::map<std::string, std::vector<double>> all_;
+};
+
+std::string progress_line(std::int64_t frames, double fps, std::int64_t dropped, const nlohmann::json& medians) {
+  std::ostringstream line;
+  line << std::fixed << std::setprecision(1) << "run: " << frames << " frames, " << fps << " fps, " << dropped
+       << " dropped |";
+  for (const char* stage : {"read", "rectify", "regions", "lines", "tracking", "faces", "write", "total"}) {
+    if (medians.contains(stage)) line << ' ' << stage << ' ' << medians[stage].get<double>() << " ms";
+  }
+  return line.str();
+}
+
+// "640x480" -> {640, 480}.
+std::pair<int, int> parse_size(const std::string& text) {
+  int width = 0, height = 0;
+  char x = 0;
+  std::istringstream in(text);
+  require(static_cast<bool>(in >> width >> x >> height) && x == 'x' && in.peek() == EOF && width > 0 && height > 0 &&
+              width <= 8192 && height <= 8192,
+          "--camera-size " + text + ": expected WIDTHxHEIGHT, e.g. 640x480");
+  return {width, height};
+}
+
+std::vector<fs::path> as_paths(const std::vector<std::string>& texts) { return {texts.begin(), texts.end()}; }
+
+// The calibration the user named, else the one a data set folder holds, else none.
+std::optional<CameraCalibration> find_calibration(const std::vector<std::string>& calib,
+                                                  const std::vector<std::string>& source) {
+  if (!calib.empty()) return read_camera_calibration(as_paths(calib));
+  if (source.size() == 1 && fs::is_directory(source[0])) {
+    try {
+      return read_camera_calibration({source[0]});
+    } catch (const InputError&) {
+      return std::nullopt;  // a folder without calibration: no depth, no rectification
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  struct Args {
+    std::vector<std::string> source, calib;
+    bool regions = false, lines = false, loop = false, overlay_images = false, quiet = false;
+    std::string faces, out, overlay_video, camera_size = "640x480";
+    std::int64_t max_frames = 0;
+    double progress_s = 1.0, video_fps = 10;
+    PerceptionParams perception;
+    FaceDetectOptions face_detection;
+    FrameSourceOptions source_options;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "The live loop: every chosen perception on each frame of a source, a JSON line per frame");
+  cmd->add_option("SOURCE", args->source,
+                  "LEFT RIGHT images, one side-by-side IMAGE, a KITTI raw or EuRoC FOLDER, LEFT_FOLDER "
+                  "RIGHT_FOLDER, LEFT RIGHT videos, one side-by-side VIDEO, /dev/videoL /dev/videoR cameras, or one "
+                  "side-by-side /dev/videoN")
+      ->required()
+      ->expected(1, 2);
+  cmd->add_option("--calib", args->calib,
+                  "calibration: one file, a folder holding it, or two camera files (ROS camera_info, EuRoC "
+                  "sensor.yaml), left first; a KITTI or EuRoC folder source brings its own")
+      ->expected(1, 2);
+  cmd->add_flag("--regions", args->regions, "run the six-stage region stereo pipeline");
+  cmd->add_flag("--lines", args->lines, "run line stereo with frame-to-frame line tracks");
+  cmd->add_option("--faces", args->faces, "detect faces with this Haar cascade (OpenCV XML); distances need --calib");
+  cmd->add_option("--out", args->out,
+                  "write frames.jsonl, summary.json and the overlays to this folder (default: JSON lines on "
+                  "standard output)");
+  cmd->add_flag("--overlay-images", args->overlay_images, "write OUT/overlays/NNNNNN.png for every frame");
+  cmd->add_option("--overlay-video", args->overlay_video, "write the overlays as a Motion-JPEG AVI here");
+  cmd->add_option("--video-fps", args->video_fps, "frame rate of the overlay video")->capture_default_str();
+  cmd->add_option("--max-frames", args->max_frames, "stop after this many frames (0 = until the source ends)")
+      ->capture_default_str();
+  cmd->add_flag("--loop", args->loop, "start files, sequences and videos again at their end (soak runs)");
+  cmd->add_option("--region-scale", args->perception.region_scale,
+                  "regions run on the frame average-pooled by this factor")
+      ->capture_default_str();
+  cmd->add_option("--max-disparity", args->perception.line.max_disparity, "largest disparity searched, px")
+      ->capture_default_str();
+  cmd->add_option("--max-dy", args->perception.line.max_dy, "largest vertical offset between the views, px")
+      ->capture_default_str();
+  cmd->add_option("--camera-size", args->camera_size, "cameras: requested capture size, WIDTHxHEIGHT")
+      ->capture_default_str();
+  cmd->add_option("--camera-fps", args->source_options.camera_fps, "cameras: requested frame rate")
+      ->capture_default_str();
+  cmd->add_option("--progress", args->progress_s, "seconds between progress lines on standard error")
+      ->capture_default_str();
+  cmd->add_flag("--quiet", args->quiet, "no progress lines");
+  args->face_detection.add_to(*cmd);
+  cmd->footer(
+      "Without --regions, --lines or --faces, regions and lines run. Ctrl-C ends the run after the frame in hand; "
+      "every file is then complete.");
+
+  cmd->callback([args] {
+    Args& a = *args;
+    if (!a.regions && !a.lines && a.faces.empty()) a.regions = a.lines = true;
+    a.perception.regions = a.regions;
+    a.perception.lines = a.lines;
+    a.perception.region.constraints.max_disparity = a.perception.line.max_disparity / a.perception.region_scale;
+    a.perception.faces.detection = a.face_detection.validated();
+    a.perception.validate();
+    require(a.max_frames >= 0, "--max-frames: must be 0 or more");
+    require(a.progress_s > 0, "--progress: must be positive");
+    std::tie(a.source_options.camera_width, a.source_options.camera_height) = parse_size(a.camera_size);
+    a.source_options.loop = a.loop;
+    require(!a.overlay_images || !a.out.empty(), "--overlay-images: needs --out");
+    if (!a.out.empty()) prepare_output_folder(a.out);
+    if (!a.overlay_video.empty()) check_output_path(a.overlay_video);
+    if (a.overlay_images) prepare_output_folder(fs::path(a.out) / "overlays");
+
+    std::optional<HaarCascade> cascade;
+    if (!a.faces.empty()) cascade = load_haar_cascade(a.faces);
+    const std::optional<CameraCalibration> calibration = find_calibration(a.calib, a.source);
+    std::unique_ptr<FrameSource> source = open_frame_source(a.source, a.source_options);
+    if (!a.quiet) std::cerr << "run: " << source->description() << (calibration ? ", calibrated" : "") << "\n";
+
+    std::optional<JsonLinesFile> records;
+    if (!a.out.empty()) records.emplace(fs::path(a.out) / "frames.jsonl");
+    std::optional<StereoRectifier> rectifier;
+    std::optional<Perception> perception;
+    std::optional<VideoSink> video;
+    StageTimes times;
+    StopOnSignal stop;
+    using Clock = std::chrono::steady_clock;
+    const Clock::time_point start = Clock::now();
+    const double cpu_start = cpu_seconds();
+    Clock::time_point last_progress = start;
+    std::size_t progress_first = 0;
+    std::int64_t frames = 0;
+    Image<Rgb8> rectified_left, rectified_right;
+    std::string end_reason;
+    while (a.max_frames == 0 || frames < a.max_frames) {
+      if (stop.requested()) {
+        end_reason = "stopped by signal " + std::to_string(g_stop_signal);
+        break;
+      }
+      Stopwatch stage;
+      std::optional<StereoFrame> frame = source->next();
+      const double read_ms = stage.lap_ms();
+      if (!frame) {
+        end_reason = source->end_reason();
+        break;
+      }
+      if (!perception) {
+        // The first frame fixes the size: the rectification maps and the scaled
+        // calibration are made for it.
+        std::optional<StereoCalibration> rectified;
+        if (calibration) {
+          rectifier.emplace(*calibration, frame->left.width(), frame->left.height(),
+                            a.calib.empty() ? a.source[0] : a.calib[0]);
+          rectified = rectifier->rectified();
+        }
+        perception.emplace(a.perception, cascade, rectified);
+        if (!a.overlay_video.empty()) video.emplace(a.overlay_video, frame->left.width(), frame->left.height(), a.video_fps);
+      }
+      stage.lap_ms();
+      const bool remap = rectifier && rectifier->remaps();
+      if (remap) rectifier->rectify(frame->left, frame->right, rectified_left, rectified_right);
+      const ImageView<const Rgb8> left = remap ? rectified_left.view() : frame->left.view();
+      const ImageView<const Rgb8> right = remap ? rectified_right.view() : frame->right.view();
+      const double rectify_ms = stage.lap_ms();
+      const FramePerception seen = perception->process(left, right);
+      stage.lap_ms();
+
+      nlohmann::json record = {{"frame", frame->index}, {"time_s", frame->time_s}, {"source", frame->name},
+                               {"dropped", source->dropped()}};
+      record.update(perception_record(seen, perception->calibration()));
+      if (a.overlay_images || video) {
+        const Image<Rgb8> overlay = draw_perception(left, seen, a.perception.line.max_disparity);
+        if (a.overlay_images) {
+          std::ostringstream name;
+          name << std::setw(6) << std::setfill('0') << frame->index << ".png";
+          write_file_atomically(fs::path(a.out) / "overlays" / name.str(), encode_png(overlay));
+        }
+        if (video) video->write(overlay);
+      }
+      nlohmann::json& timing = record["timing_ms"];
+      timing["read"] = read_ms;
+      timing["rectify"] = rectify_ms;
+      timing["perception"] = seen.timing.total;
+      timing["write"] = stage.lap_ms();
+      timing["total"] = read_ms + rectify_ms + seen.timing.total + timing["write"].get<double>();
+      if (records) {
+        records->write(record);
+      } else {
+        print_to_stdout(record.dump() + "\n");
+      }
+      times.add(timing);
+      ++frames;
+      const Clock::time_point now = Clock::now();
+      const double since_s = std::chrono::duration<double>(now - last_progress).count();
+      if (!a.quiet && since_s >= a.progress_s) {
+        std::cerr << progress_line(frames, double(times.frames() - progress_first) / since_s, source->dropped(),
+                                   times.medians(progress_first))
+                  << "\n";
+        progress_first = times.frames();
+        last_progress = now;
+      }
+    }
+    if (end_reason.empty()) end_reason = "--max-frames reached";
+    const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+    const double cpu_s = cpu_seconds() - cpu_start;
+    if (video) video->close();
+    if (records) records->finish();
+    require(frames > 0, source->description() + ": no frame could be processed: " + end_reason);
+    const nlohmann::json summary = {{"source", source->description()},
+                                    {"frames", frames},
+                                    {"dropped", source->dropped()},
+                                    {"seconds", wall_s},
+                                    {"fps", double(frames) / wall_s},
+                                    {"cpu_seconds", cpu_s},
+                                    {"cpu_fps", double(frames) / cpu_s},
+                                    {"rectified", rectifier && rectifier->remaps()},
+                                    {"median_ms", times.medians()},
+                                    {"end", end_reason}};
+    if (!a.out.empty()) write_text_atomically(fs::path(a.out) / "summary.json", summary.dump(2) + "\n");
+    if (!a.quiet) {
+      std::cerr << progress_line(frames, double(frames) / wall_s, source->dropped(), times.medians()) << "\n"
+                << "run: " << end_reason << "\n";
+    }
+  });
+}
+
+}  // namespace keystone::cli
