@@ -244,6 +244,7 @@ TEST(CliHelp, EveryCommandHasHelp) {
       {{"stereo", "--help"}, "--max-dy"},
       {{"track", "--help"}, "SEQUENCE"},
       {{"calibrate", "--help"}, "--board"},
+      {{"run", "--help"}, "--overlay-video"},
   };
   for (const auto& [args, mention] : cases) {
     const CommandResult run = run_keystone(args);
@@ -639,6 +640,97 @@ TEST(CliCalibrate, RefusesFewerThanThreeBoards) {
                                            (dir / "right*.png").string(), "--board", "9by6", "--out", out}),
                              "--board"));
   EXPECT_FALSE(fs::exists(out));
+}
+
+// ---- keystone run ------------------------------------------------------------------
+
+std::vector<nlohmann::json> json_lines(const fs::path& path) {
+  std::vector<nlohmann::json> records;
+  const std::string text = read_string(path);
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    EXPECT_NE(end, std::string::npos) << "the last record is cut off";
+    if (end == std::string::npos) break;
+    records.push_back(nlohmann::json::parse(text.substr(start, end - start)));
+    start = end + 1;
+  }
+  return records;
+}
+
+TEST_F(Cli, RunWritesOneRecordPerFrameAndASummary) {
+  const fs::path out = dir_ / "run";
+  const CommandResult run =
+      run_keystone({"run", left_, right_, "--loop", "--max-frames", "3", "--out", out.string(), "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::vector<nlohmann::json> records = json_lines(out / "frames.jsonl");
+  ASSERT_EQ(records.size(), 3u);
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    EXPECT_EQ(records[i]["frame"], i);
+    EXPECT_EQ(records[i]["width"], kWidth);
+    EXPECT_TRUE(records[i].contains("regions"));
+    EXPECT_TRUE(records[i].contains("lines"));
+    for (const char* stage : {"read", "regions", "lines", "total"}) EXPECT_TRUE(records[i]["timing_ms"].contains(stage));
+  }
+  EXPECT_GT(records[2]["time_s"].get<double>(), records[1]["time_s"].get<double>());
+  const nlohmann::json summary = nlohmann::json::parse(read_string(out / "summary.json"));
+  EXPECT_EQ(summary["frames"], 3);
+  EXPECT_GT(summary["fps"].get<double>(), 0);
+  EXPECT_EQ(summary["end"], "--max-frames reached");
+  EXPECT_FALSE(fs::exists(out / "frames.jsonl.part"));
+}
+
+TEST_F(Cli, RunPrintsRecordsWithoutAnOutputFolder) {
+  const CommandResult run = run_keystone({"run", left_, right_, "--lines", "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json record = nlohmann::json::parse(run.out);
+  EXPECT_TRUE(record.contains("lines"));
+  EXPECT_FALSE(record.contains("regions"));
+}
+
+// Ctrl-C ends the loop after the frame in hand: exit code 0, every record whole.
+TEST_F(Cli, RunEndsCleanlyOnInterrupt) {
+  const fs::path out = dir_ / "run";
+  std::string command = "(";
+  append_quoted(command, KEYSTONE_BINARY);
+  for (const std::string& a : {std::string("run"), left_, right_, std::string("--loop"), std::string("--quiet"),
+                               std::string("--out"), out.string()}) {
+    command.push_back(' ');
+    append_quoted(command, a);
+  }
+  command += " & pid=$!; sleep 2; kill -INT $pid; wait $pid) 2>/dev/null";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::vector<nlohmann::json> records = json_lines(out / "frames.jsonl");
+  EXPECT_GT(records.size(), 1u);
+  const nlohmann::json summary = nlohmann::json::parse(read_string(out / "summary.json"));
+  EXPECT_EQ(summary["frames"], records.size());
+  EXPECT_EQ(summary["end"], "stopped by signal 2");
+}
+
+TEST_F(Cli, RunRefusesBadSourcesAndCalibrations) {
+  const fs::path out = dir_ / "run";
+  const auto refused = [&](std::vector<std::string> args, const std::string& mention) {
+    args.insert(args.begin(), "run");
+    args.insert(args.end(), {"--out", out.string()});
+    EXPECT_TRUE(is_input_error(run_keystone(args), mention)) << args[1];
+    EXPECT_FALSE(fs::exists(out / "frames.jsonl")) << args[1];
+    EXPECT_FALSE(fs::exists(out / "frames.jsonl.part")) << args[1];
+  };
+  refused({(dir_ / "missing.png").string()}, "no such file");
+  refused({"/dev/video99"}, "/dev/video99: no such camera device");
+  refused({left_, right_, "--faces", (dir_ / "missing.xml").string()}, "missing.xml");
+  // The Middlebury calibration describes 718x496 views, not these 160x120 ones.
+  const std::string calib = (dir_ / "calib.txt").string();
+  write_string(calib, "cam0=[1038 0 322; 0 1038 243; 0 0 1]\ncam1=[1038 0 375; 0 1038 243; 0 0 1]\n"
+                      "doffs=53\nbaseline=176.252\nwidth=718\nheight=496\n");
+  refused({left_, right_, "--calib", calib}, "not a resized copy");
+  const std::string small = (dir_ / "small.png").string();
+  write_png(small, render_view(0, 80, 60));
+  refused({left_, small}, "the right 80x60");
+  refused({left_, right_, "--region-scale", "0"}, "region scale");
+  refused({left_, right_, "--camera-size", "640"}, "--camera-size");
 }
 
 }  // namespace

@@ -265,7 +265,6 @@ void add_run_command(CLI::App& app) {
     if (!a.faces.empty()) cascade = load_haar_cascade(a.faces);
     const std::optional<CameraCalibration> calibration = find_calibration(a.calib, a.source);
     std::unique_ptr<FrameSource> source = open_frame_source(a.source, a.source_options);
-    if (!a.quiet) std::cerr << "run: " << source->description() << (calibration ? ", calibrated" : "") << "\n";
 
     std::optional<JsonLinesFile> records;
     if (!a.out.empty()) records.emplace(fs::path(a.out) / "frames.jsonl");
@@ -304,6 +303,10 @@ void add_run_command(CLI::App& app) {
           rectified = rectifier->rectified();
         }
         perception.emplace(a.perception, cascade, rectified);
+        // Said once the first frame fits, so that bad input gets its one line only.
+        if (!a.quiet)
+          std::cerr << "run: " << source->description()
+                    << (rectifier ? (rectifier->remaps() ? ", rectified" : ", calibrated") : "") << "\n";
         if (!a.overlay_video.empty()) video.emplace(a.overlay_video, frame->left.width(), frame->left.height(), a.video_fps);
       }
       stage.lap_ms();
