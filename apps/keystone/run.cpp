@@ -228,6 +228,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--region-scale", args->perception.region_scale,
                   "regions run on the frame average-pooled by this factor")
       ->capture_default_str();
+  cmd->add_option("--threads", args->perception.threads,
+                  "1: every perception in turn; 2: the regions on a second thread beside the rest")
+      ->capture_default_str();
   cmd->add_option("--max-disparity", args->perception.line.max_disparity, "largest disparity searched, px")
       ->capture_default_str();
   cmd->add_option("--max-dy", args->perception.line.max_dy, "largest vertical offset between the views, px")

@@ -37,6 +37,10 @@ struct PerceptionParams {
   // Faces run when the Perception has a cascade; their distance needs a calibration.
   FaceDistanceParams faces;
 
+  // 1: every perception in turn on the calling thread. 2: the regions on a second
+  // thread while lines, tracks and faces run on the calling one (a two-core board).
+  int threads = 1;
+
   void validate() const;
 };
 

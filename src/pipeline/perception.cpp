@@ -1,6 +1,7 @@
 #include "keystone/pipeline.hpp"
 
 #include <cmath>
+#include <future>
 #include <limits>
 
 #include "keystone/draw.hpp"
@@ -80,6 +81,7 @@ nlohmann::json lines_record(const LineStereoResult& lines, const std::vector<Tra
 
 void PerceptionParams::validate() const {
   require(region_scale >= 1 && region_scale <= 8, "region scale: must be 1 to 8");
+  require(threads == 1 || threads == 2, "threads: must be 1 or 2");
   region.validate();
   line.validate();
   track.validate();
@@ -109,16 +111,25 @@ FramePerception Perception::process(ImageView<const Rgb8> left, ImageView<const 
   }
   out.timing.gray = stage.lap_ms();
 
+  // The regions need only the colour views: with two threads they run beside the rest.
+  const auto regions = [&] {
+    Stopwatch watch;
+    RegionStereoResult result = params_.region_scale == 1
+                                    ? region_stereo(left, right, params_.region)
+                                    : region_stereo(downsample(left, params_.region_scale),
+                                                    downsample(right, params_.region_scale), params_.region);
+    out.timing.regions = watch.lap_ms();
+    return result;
+  };
+  std::future<RegionStereoResult> regions_beside;
   if (params_.regions) {
     out.region_scale = params_.region_scale;
-    if (params_.region_scale == 1) {
-      out.regions = region_stereo(left, right, params_.region);
+    if (params_.threads == 2) {
+      regions_beside = std::async(std::launch::async, regions);
     } else {
-      const Image<Rgb8> small_left = downsample(left, params_.region_scale);
-      const Image<Rgb8> small_right = downsample(right, params_.region_scale);
-      out.regions = region_stereo(small_left, small_right, params_.region);
+      out.regions = regions();
+      stage.lap_ms();
     }
-    out.timing.regions = stage.lap_ms();
   }
   if (params_.lines) {
     out.lines = line_stereo(gray_left, gray_right, params_.line);
@@ -135,6 +146,7 @@ FramePerception Perception::process(ImageView<const Rgb8> left, ImageView<const 
     }
     out.timing.faces = stage.lap_ms();
   }
+  if (regions_beside.valid()) out.regions = regions_beside.get();
   out.timing.total = total.lap_ms();
   return out;
 }

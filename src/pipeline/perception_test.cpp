@@ -69,12 +69,31 @@ TEST(Perception, RegionsAndLinesOnEveryFrameWithTracksThatAge) {
   EXPECT_FALSE(record.contains("faces"));
 }
 
+// The second thread changes when the regions run, not what they find.
+TEST(Perception, TwoThreadsFindWhatOneFinds) {
+  const Image<Rgb8> left = doubled(render(standard_shapes(), false)), right = doubled(render(standard_shapes(), true));
+  PerceptionParams params;
+  params.regions = params.lines = true;
+  const auto record = [&](int threads) {
+    params.threads = threads;
+    Perception perception(params, std::nullopt, scene_calibration());
+    perception.process(left, right);
+    nlohmann::json r = perception_record(perception.process(left, right), perception.calibration());
+    r.erase("timing_ms");
+    return r;
+  };
+  EXPECT_EQ(record(1), record(2));
+}
+
 TEST(Perception, RefusesBadParametersAndViewsOfDifferentSizes) {
   PerceptionParams params;
   params.region_scale = 0;
   EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); },
                                                "region scale"));
   params.region_scale = 2;
+  params.threads = 3;
+  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); }, "threads"));
+  params.threads = 1;
   params.lines = true;
   Perception perception(params, std::nullopt, std::nullopt);
   EXPECT_TRUE(test_support::throws_input_error(
