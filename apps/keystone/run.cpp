@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
+#include <future>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -229,7 +230,8 @@ void add_run_command(CLI::App& app) {
                   "regions run on the frame average-pooled by this factor")
       ->capture_default_str();
   cmd->add_option("--threads", args->perception.threads,
-                  "1: every perception in turn; 2: the regions on a second thread beside the rest")
+                  "1: everything in turn; 2: the regions on a second thread beside the rest, and the next frame read "
+                  "while this one is seen")
       ->capture_default_str();
   cmd->add_option("--max-disparity", args->perception.line.max_disparity, "largest disparity searched, px")
       ->capture_default_str();
@@ -284,14 +286,19 @@ void add_run_command(CLI::App& app) {
     std::int64_t frames = 0;
     Image<Rgb8> rectified_left, rectified_right;
     std::string end_reason;
+    // With two threads the next frame is read while this one is seen.
+    std::future<std::optional<StereoFrame>> prefetch;
     while (a.max_frames == 0 || frames < a.max_frames) {
       if (stop.requested()) {
         end_reason = "stopped by signal " + std::to_string(g_stop_signal);
         break;
       }
       Stopwatch stage;
-      std::optional<StereoFrame> frame = source->next();
+      std::optional<StereoFrame> frame = prefetch.valid() ? prefetch.get() : source->next();
       const double read_ms = stage.lap_ms();
+      // Read on the source's thread only between two next() calls.
+      const std::int64_t dropped = source->dropped();
+      if (frame && a.perception.threads == 2) prefetch = std::async(std::launch::async, [&] { return source->next(); });
       if (!frame) {
         end_reason = source->end_reason();
         break;
@@ -322,7 +329,7 @@ void add_run_command(CLI::App& app) {
       stage.lap_ms();
 
       nlohmann::json record = {{"frame", frame->index}, {"time_s", frame->time_s}, {"source", frame->name},
-                               {"dropped", source->dropped()}};
+                               {"dropped", dropped}};
       record.update(perception_record(seen, perception->calibration()));
       if (a.overlay_images || video) {
         const Image<Rgb8> overlay = draw_perception(left, seen, a.perception.line.max_disparity);
@@ -349,13 +356,14 @@ void add_run_command(CLI::App& app) {
       const Clock::time_point now = Clock::now();
       const double since_s = std::chrono::duration<double>(now - last_progress).count();
       if (!a.quiet && since_s >= a.progress_s) {
-        std::cerr << progress_line(frames, double(times.frames() - progress_first) / since_s, source->dropped(),
+        std::cerr << progress_line(frames, double(times.frames() - progress_first) / since_s, dropped,
                                    times.medians(progress_first))
                   << "\n";
         progress_first = times.frames();
         last_progress = now;
       }
     }
+    if (prefetch.valid()) prefetch.wait();
     if (end_reason.empty()) end_reason = "--max-frames reached";
     const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
     const double cpu_s = cpu_seconds() - cpu_start;
