@@ -29,6 +29,8 @@ pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 pkg_check_modules(YAMLCPP REQUIRED IMPORTED_TARGET yaml-cpp)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# Eigen: the geometry and least squares of visual odometry (src/odometry), in its public header.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # The library: every stage family in src/<family>/, tests beside the code as *_test.cpp.
 file(GLOB_RECURSE KEYSTONE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
@@ -38,6 +40,7 @@ add_library(keystone_lib STATIC ${KEYSTONE_SOURCES})
 set_target_properties(keystone_lib PROPERTIES OUTPUT_NAME keystone)
 target_include_directories(keystone_lib PUBLIC include PRIVATE src)
 target_link_libraries(keystone_lib PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::PNG PkgConfig::TURBOJPEG PkgConfig::TINYXML2 PkgConfig::YAMLCPP)
+target_link_libraries(keystone_lib PUBLIC Eigen3::Eigen)
 # The Haar detector must round like OpenCV's: no fused multiply-add contraction. Its
 # eight-lane kernel is built for AVX2 and chosen at run time.
 set_source_files_properties(src/faces/detect.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

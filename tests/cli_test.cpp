@@ -245,6 +245,8 @@ TEST(CliHelp, EveryCommandHasHelp) {
       {{"track", "--help"}, "SEQUENCE"},
       {{"calibrate", "--help"}, "--board"},
       {{"run", "--help"}, "--overlay-video"},
+      {{"odometry", "--help"}, "--poses"},
+      {{"eval-odometry", "--help"}, "--svg"},
   };
   for (const auto& [args, mention] : cases) {
     const CommandResult run = run_keystone(args);
@@ -640,6 +642,77 @@ TEST(CliCalibrate, RefusesFewerThanThreeBoards) {
                                            (dir / "right*.png").string(), "--board", "9by6", "--out", out}),
                              "--board"));
   EXPECT_FALSE(fs::exists(out));
+}
+
+
+// ---- Odometry ---------------------------------------------------------------------
+
+// A KITTI-layout drive of the rendered scene sliding 1 px a frame, with a Middlebury
+// calibration (f = 400 px, baseline 0.1 m: the scene is 5 m away).
+class CliOdometry : public Cli {
+ protected:
+  void SetUp() override {
+    Cli::SetUp();
+    drive_ = dir_ / "drive";
+    fs::create_directories(drive_ / "image_00" / "data");
+    fs::create_directories(drive_ / "image_01" / "data");
+    for (int k = 0; k < 3; ++k) {
+      const std::string name = "000000000" + std::to_string(k) + ".png";
+      write_png(drive_ / "image_00" / "data" / name, render_view(k));
+      write_png(drive_ / "image_01" / "data" / name, render_view(k + kDisparity));
+    }
+    calib_ = (dir_ / "calib.txt").string();
+    write_string(calib_, "cam0=[400 0 80; 0 400 60; 0 0 1]\ncam1=[400 0 80; 0 400 60; 0 0 1]\nbaseline=100\n"
+                         "width=160\nheight=120\n");
+  }
+  fs::path drive_;
+  std::string calib_;
+};
+
+TEST_F(CliOdometry, WritesPosesOfEveryFrameTheTrajectoryAndTheMap) {
+  const std::string poses = (dir_ / "poses.txt").string(), map = (dir_ / "map.png").string();
+  const CommandResult run = run_keystone({"odometry", drive_.string(), "--calib", calib_, "--json", json_, "--poses",
+                                          poses, "--map", map, "--map-resolution", "0.05"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json report = nlohmann::json::parse(read_string(json_));
+  ASSERT_EQ(report["frames"].size(), 3u);
+  const std::vector<double> identity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+  EXPECT_EQ(report["frames"][0]["pose"].get<std::vector<double>>(), identity);
+  for (const auto& f : report["frames"]) {
+    EXPECT_EQ(f["pose"].size(), 12u);
+    EXPECT_TRUE(f["inliers"].is_number_integer());
+    EXPECT_TRUE(f["features"].is_number_integer());
+    EXPECT_TRUE(f["bridged"].is_boolean());
+    EXPECT_TRUE(f["timing_ms"]["total"].is_number());
+  }
+  const std::string pose_text = read_string(poses);
+  EXPECT_EQ(std::count(pose_text.begin(), pose_text.end(), '\n'), 3);
+  EXPECT_GT(read_rgb8(map).width(), 1);
+}
+
+TEST_F(CliOdometry, RefusesBadInputWithoutWritingAnything) {
+  const std::string poses = (dir_ / "poses.txt").string();
+  const auto refused = [&](std::vector<std::string> args, const std::string& mention) {
+    args.insert(args.end(), {"--json", json_, "--poses", poses});
+    EXPECT_TRUE(is_input_error(run_keystone(args), mention)) << args[1];
+  };
+  refused({"odometry", dir_.path().string(), "--calib", calib_}, "not a KITTI raw drive");
+  refused({"odometry", drive_.string(), "--calib", (dir_ / "none.txt").string()}, "none.txt");
+  const std::string bad_calib = (dir_ / "bad.txt").string();
+  write_string(bad_calib, "hello\n");
+  refused({"odometry", drive_.string(), "--calib", bad_calib}, "bad.txt");
+  refused({"odometry", drive_.string(), "--calib", calib_, "--inlier-threshold", "0"}, "inlier threshold");
+  refused({"odometry", drive_.string(), "--calib", calib_, "--map", (dir_ / "no" / "map.png").string()}, "");
+  refused({"odometry", drive_.string()}, "--calib");
+  fs::remove(drive_ / "image_01" / "data" / "0000000001.png");
+  refused({"odometry", drive_.string(), "--calib", calib_}, "right frame");
+  write_png(drive_ / "image_01" / "data" / "0000000001.png", render_view(1 + kDisparity));
+  write_string((drive_ / "image_00" / "data" / "0000000001.png").string(), "not an image");
+  refused({"odometry", drive_.string(), "--calib", calib_}, "0000000001.png");
+  refused({"eval-odometry", drive_.string()}, "OXTS");
+  EXPECT_FALSE(fs::exists(json_));
+  EXPECT_FALSE(fs::exists(poses));
+  expect_no_temporaries(dir_.path());
 }
 
 // ---- keystone run ------------------------------------------------------------------

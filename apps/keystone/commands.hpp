@@ -30,6 +30,8 @@ void add_train_cascade_command(CLI::App& app);
 void add_face_distance_commands(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+// odometry and eval-odometry.
+void add_odometry_commands(CLI::App& app);
 
 // Region pipeline options shared by regions, demo and eval. A tuning option given
 // on the command line overrides the preset's value; validate() then checks it.

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   keystone::cli::add_face_distance_commands(app);
   keystone::cli::add_calibrate_command(app);
   keystone::cli::add_run_command(app);
+  keystone::cli::add_odometry_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
