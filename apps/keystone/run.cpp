@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iomanip>
@@ -123,6 +124,29 @@ double cpu_seconds() {
   return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
+// What a long run must keep steady: resident memory (MB) and open file descriptors.
+struct ResourceUse {
+  double rss_mb = 0;
+  int open_files = 0;
+};
+
+ResourceUse resource_use() {
+  ResourceUse use;
+  long pages_total = 0, pages_resident = 0;
+  if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(statm, "%ld %ld", &pages_total, &pages_resident) != 2) pages_resident = 0;
+    std::fclose(statm);
+  }
+  use.rss_mb = double(pages_resident) * double(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+  std::error_code ec;
+  for (fs::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end; it.increment(ec)) ++use.open_files;
+  return use;
+}
+
+nlohmann::json resource_json(const ResourceUse& use) {
+  return {{"rss_mb", use.rss_mb}, {"open_files", use.open_files}};
+}
+
 double median(std::vector<double> values) {
   if (values.empty()) return 0;
   const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
@@ -130,25 +154,56 @@ double median(std::vector<double> values) {
   return *middle;
 }
 
-// Per-stage times of every frame, for the progress lines and the summary.
+// Per-stage times: those since the last progress line, and a histogram of all, in
+// bins 2 % wide from 1 us to 10^4 s, so that a run of any length keeps a fixed
+// memory and still gives its medians (to 1 %).
 class StageTimes {
  public:
   void add(const nlohmann::json& timing_ms) {
-    for (const auto& [stage, ms] : timing_ms.items()) all_[stage].push_back(ms.get<double>());
+    for (const auto& [stage, ms] : timing_ms.items()) {
+      const double value = ms.get<double>();
+      recent_[stage].push_back(value);
+      std::vector<std::int64_t>& bins = histograms_[stage];
+      bins.resize(kBins);
+      ++bins[bin(value)];
+    }
+    ++recent_frames_;
   }
-  // Medians over the frames since `first`.
-  nlohmann::json medians(std::size_t first = 0) const {
+  std::int64_t recent_frames() const { return recent_frames_; }
+  // The medians since the last call, which starts the next stretch.
+  nlohmann::json take_recent_medians() {
     nlohmann::json out = nlohmann::json::object();
-    for (const auto& [stage, values] : all_) {
-      if (values.size() > first)
-        out[stage] = median({values.begin() + static_cast<std::ptrdiff_t>(first), values.end()});
+    for (auto& [stage, values] : recent_) {
+      if (!values.empty()) out[stage] = median(values);
+      values.clear();
+    }
+    recent_frames_ = 0;
+    return out;
+  }
+  // The medians over the whole run: the centre of the bin holding the middle frame.
+  nlohmann::json medians() const {
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& [stage, bins] : histograms_) {
+      std::int64_t total = 0;
+      for (const std::int64_t n : bins) total += n;
+      std::int64_t seen = 0;
+      std::size_t i = 0;
+      while (i + 1 < bins.size() && (seen += bins[i]) * 2 < total + 1) ++i;
+      out[stage] = kSmallest * std::pow(kRatio, double(i) + 0.5);
     }
     return out;
   }
-  std::size_t frames() const { return all_.empty() ? 0 : all_.begin()->second.size(); }
 
  private:
-  std::map<std::string, std::vector<double>> all_;
+  static constexpr double kSmallest = 1e-3, kRatio = 1.02;  // ms
+  static constexpr std::size_t kBins = 1396;                // 1.02^1396 = 1e12: up to 10^4 s
+  static std::size_t bin(double ms) {
+    if (!(ms > kSmallest)) return 0;
+    return std::min(kBins - 1, static_cast<std::size_t>(std::log(ms / kSmallest) / std::log(kRatio)));
+  }
+  std::map<std::string, std::vector<double>> recent_;
+  std::map<std::string, std::vector<std::int64_t>> histograms_;
+  std::int64_t recent_frames_ = 0;
 };
 
 std::string progress_line(std::int64_t frames, double fps, std::int64_t dropped, const nlohmann::json& medians) {
@@ -282,10 +337,13 @@ void add_run_command(CLI::App& app) {
     const Clock::time_point start = Clock::now();
     const double cpu_start = cpu_seconds();
     Clock::time_point last_progress = start;
-    std::size_t progress_first = 0;
     std::int64_t frames = 0;
     Image<Rgb8> rectified_left, rectified_right;
     std::string end_reason;
+    // Resources once the loop is warm (buffers grown, tracks established), against
+    // which the end of a long run is compared.
+    constexpr std::int64_t kWarmUpFrames = 100;
+    std::optional<ResourceUse> warm;
     // With two threads the next frame is read while this one is seen.
     std::future<std::optional<StereoFrame>> prefetch;
     while (a.max_frames == 0 || frames < a.max_frames) {
@@ -353,13 +411,13 @@ void add_run_command(CLI::App& app) {
       }
       times.add(timing);
       ++frames;
+      if (frames == kWarmUpFrames) warm = resource_use();
       const Clock::time_point now = Clock::now();
       const double since_s = std::chrono::duration<double>(now - last_progress).count();
-      if (!a.quiet && since_s >= a.progress_s) {
-        std::cerr << progress_line(frames, double(times.frames() - progress_first) / since_s, dropped,
-                                   times.medians(progress_first))
-                  << "\n";
-        progress_first = times.frames();
+      if (since_s >= a.progress_s) {
+        const double fps = double(times.recent_frames()) / since_s;
+        const nlohmann::json medians = times.take_recent_medians();
+        if (!a.quiet) std::cerr << progress_line(frames, fps, dropped, medians) << "\n";
         last_progress = now;
       }
     }
@@ -367,6 +425,7 @@ void add_run_command(CLI::App& app) {
     if (end_reason.empty()) end_reason = "--max-frames reached";
     const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
     const double cpu_s = cpu_seconds() - cpu_start;
+    const ResourceUse at_end = resource_use();
     if (video) video->close();
     if (records) records->finish();
     require(frames > 0, source->description() + ": no frame could be processed: " + end_reason);
@@ -378,6 +437,9 @@ void add_run_command(CLI::App& app) {
                                     {"cpu_seconds", cpu_s},
                                     {"cpu_fps", double(frames) / cpu_s},
                                     {"rectified", rectifier && rectifier->remaps()},
+                                    {"resources",
+                                     {{"after_warm_up", warm ? resource_json(*warm) : nlohmann::json()},
+                                      {"end", resource_json(at_end)}}},
                                     {"median_ms", times.medians()},
                                     {"end", end_reason}};
     if (!a.out.empty()) write_text_atomically(fs::path(a.out) / "summary.json", summary.dump(2) + "\n");
