@@ -793,6 +793,9 @@ TEST_F(Cli, RunRefusesBadSourcesAndCalibrations) {
   };
   refused({(dir_ / "missing.png").string()}, "no such file");
   refused({"/dev/video99"}, "/dev/video99: no such camera device");
+  const std::string noise = (dir_ / "noise.avi").string();
+  write_string(noise, "not a video at all");
+  refused({noise}, "not a video OpenCV can decode");
   refused({left_, right_, "--faces", (dir_ / "missing.xml").string()}, "missing.xml");
   // The Middlebury calibration describes 718x496 views, not these 160x120 ones.
   const std::string calib = (dir_ / "calib.txt").string();
