@@ -753,6 +753,23 @@ TEST_F(Cli, RunWritesOneRecordPerFrameAndASummary) {
   EXPECT_FALSE(fs::exists(out / "frames.jsonl.part"));
 }
 
+TEST_F(Cli, RunWithOdometryWritesThePoses) {
+  const fs::path out = dir_ / "run";
+  const std::string calib = (dir_ / "calib.txt").string();
+  write_string(calib, "cam0=[400 0 80; 0 400 60; 0 0 1]\ncam1=[400 0 80; 0 400 60; 0 0 1]\nbaseline=100\n"
+                      "width=160\nheight=120\n");
+  const CommandResult run = run_keystone(
+      {"run", left_, right_, "--calib", calib, "--odometry", "--loop", "--max-frames", "3", "--out", out.string(), "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::vector<nlohmann::json> records = json_lines(out / "frames.jsonl");
+  ASSERT_EQ(records.size(), 3u);
+  EXPECT_EQ(records[2]["odometry"]["pose"].size(), 12u);
+  EXPECT_TRUE(records[2].contains("lines")) << "odometry implies the lines";
+  const std::string poses = read_string(out / "poses.txt");
+  EXPECT_EQ(std::count(poses.begin(), poses.end(), '\n'), 3);
+  EXPECT_TRUE(is_input_error(run_keystone({"run", left_, right_, "--odometry", "--quiet"}), "needs a calibration"));
+}
+
 TEST_F(Cli, RunPrintsRecordsWithoutAnOutputFolder) {
   const CommandResult run = run_keystone({"run", left_, right_, "--lines", "--quiet"});
   ASSERT_EQ(run.exit_code, 0) << run.err;

@@ -3,6 +3,7 @@
 // the drive's GPS/IMU records).
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -10,6 +11,7 @@
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
 #include "keystone/odometry.hpp"
+#include "keystone/report.hpp"
 #include "keystone/timing.hpp"
 
 namespace keystone::cli {
@@ -107,32 +109,14 @@ OdometryRun run_odometry(const DriveFrames& drive, const StereoCalibration& cali
   return run;
 }
 
-nlohmann::json pose_json(const Pose3& pose) {
-  nlohmann::json numbers = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) numbers.push_back(pose.matrix()(r, c));
-  }
-  return numbers;
-}
-
 nlohmann::json run_json(const OdometryRun& run, const DriveFrames& drive) {
   nlohmann::json frames = nlohmann::json::array(), bridged = nlohmann::json::array();
   double total_ms = 0, path_m = 0;
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     const OdometryFrame& f = run.frames[i];
-    frames.push_back({{"index", i},
-                      {"file", drive.left[i].filename().string()},
-                      {"pose", pose_json(f.pose)},
-                      {"features", f.features},
-                      {"correspondences", f.correspondences},
-                      {"inliers", f.inliers},
-                      {"rms_px", f.rms_px},
-                      {"bridged", f.bridged},
-                      {"timing_ms",
-                       {{"stereo", f.timing.stereo},
-                        {"tracking", f.timing.tracking},
-                        {"motion", f.timing.motion},
-                        {"total", f.timing.total}}}});
+    nlohmann::json frame = {{"index", i}, {"file", drive.left[i].filename().string()}};
+    frame.update(odometry_frame_report(f));
+    frames.push_back(std::move(frame));
     if (f.bridged) bridged.push_back(i);
     total_ms += f.timing.total;
     path_m += f.motion.translation().norm();
@@ -182,7 +166,7 @@ void add_odometry_commands(CLI::App& app) {
   });
 
   struct EvalArgs {
-    std::string drive, calib_dir, json, svg, poses, truth_poses, map;
+    std::string drive, calib_dir, json, svg, poses, truth_poses, map, estimate;
     std::vector<double> lengths = {5, 10, 20, 30, 40, 50};
     int step = 1;
     OdometryOptions options;
@@ -200,6 +184,9 @@ void add_odometry_commands(CLI::App& app) {
   ecmd->add_option("--poses", eval->poses, "write the estimated trajectory (KITTI pose text) here");
   ecmd->add_option("--truth-poses", eval->truth_poses, "write the ground truth (KITTI pose text, camera 0) here");
   ecmd->add_option("--map", eval->map, "write the occupancy grid as PNG here");
+  ecmd->add_option("--estimate", eval->estimate,
+                   "evaluate this trajectory (KITTI pose text, one pose per frame, e.g. keystone run --odometry's "
+                   "poses.txt) instead of running the odometry");
   eval->options.add_to(*ecmd);
   ecmd->callback([eval] {
     eval->options.validate();
@@ -215,11 +202,22 @@ void add_odometry_commands(CLI::App& app) {
     const DriveFrames frames = drive_frames(drive);
     require(truth.size() == frames.left.size(), drive.string() + ": " + std::to_string(frames.left.size()) +
                                                     " frames but " + std::to_string(truth.size()) + " OXTS records");
+    require(eval->estimate.empty() || eval->map.empty(), "eval-odometry: --map needs the odometry run, not --estimate");
     OccupancyGrid map(eval->options.map);
-    const OdometryRun run = run_odometry(frames, calibration, eval->options.params, eval->map.empty() ? nullptr : &map);
+    std::optional<OdometryRun> run;
+    Trajectory estimate;
+    if (eval->estimate.empty()) {
+      run = run_odometry(frames, calibration, eval->options.params, eval->map.empty() ? nullptr : &map);
+      estimate = run->poses;
+    } else {
+      const std::vector<std::uint8_t> bytes = read_file(eval->estimate);
+      estimate = parse_kitti_pose_text(std::string(bytes.begin(), bytes.end()), eval->estimate);
+      require(estimate.size() == truth.size(), eval->estimate + ": " + std::to_string(estimate.size()) +
+                                                   " poses for the drive's " + std::to_string(truth.size()) + " frames");
+    }
     const Trajectory synced_truth = kitti_ground_truth(drive, calib_dir, /*at_image_times=*/true);
     const auto evaluation = [&](const Trajectory& ground_truth) {
-      const TrajectoryErrors errors = relative_errors(run.poses, ground_truth, eval->lengths, eval->step);
+      const TrajectoryErrors errors = relative_errors(estimate, ground_truth, eval->lengths, eval->step);
       nlohmann::json segments = nlohmann::json::array();
       for (const SegmentError& s : errors.segments) {
         segments.push_back({{"first", s.first},
@@ -233,30 +231,38 @@ void add_odometry_commands(CLI::App& app) {
                             {"ground_truth_path_m", errors.path_length_m},
                             {"translation_percent", errors.translation_percent},
                             {"rotation_deg_per_m", errors.rotation_deg_per_m},
-                            {"end_point_error_m", (run.poses.back().translation() - ground_truth.back().translation()).norm()},
+                            {"end_point_error_m", (estimate.back().translation() - ground_truth.back().translation()).norm()},
                             {"sub_sequences", errors.segments.size()},
                             {"segments", std::move(segments)}};
     };
-    nlohmann::json report = run_json(run, frames);
-    int inliers = 0;
-    for (const OdometryFrame& f : run.frames) inliers += f.inliers;
-    const double mean_inliers = static_cast<double>(inliers) / static_cast<double>(run.frames.size() - 1);
-    report["mean_inliers"] = mean_inliers;
+    nlohmann::json report = run ? run_json(*run, frames) : nlohmann::json{{"estimate", eval->estimate}};
+    double mean_inliers = 0;
+    if (run) {
+      int inliers = 0;
+      for (const OdometryFrame& f : run->frames) inliers += f.inliers;
+      mean_inliers = static_cast<double>(inliers) / static_cast<double>(run->frames.size() - 1);
+      report["mean_inliers"] = mean_inliers;
+    }
     // The devkit's pairing of record i with image i, and the records interpolated at the image times.
     report["evaluation"] = evaluation(truth);
     report["evaluation_at_image_times"] = evaluation(synced_truth);
     std::vector<OutputFile> files;
     if (!eval->json.empty()) files.push_back(text_file(eval->json, report.dump(2) + "\n"));
-    if (!eval->svg.empty()) files.push_back(text_file(eval->svg, trajectory_svg(run.poses, truth)));
-    if (!eval->poses.empty()) files.push_back(text_file(eval->poses, kitti_pose_text(run.poses)));
+    if (!eval->svg.empty()) files.push_back(text_file(eval->svg, trajectory_svg(estimate, truth)));
+    if (!eval->poses.empty()) files.push_back(text_file(eval->poses, kitti_pose_text(estimate)));
     if (!eval->truth_poses.empty()) files.push_back(text_file(eval->truth_poses, kitti_pose_text(truth)));
-    if (!eval->map.empty()) files.push_back({eval->map, encode_png(map.render(run.poses))});
+    if (!eval->map.empty()) files.push_back({eval->map, encode_png(map.render(estimate))});
     write_files_atomically(files);
     std::string summary;
     char line[512];
-    std::snprintf(line, sizeof line, "%s: %zu frames, %zu bridged, %.1f inliers and %.1f ms a frame\n",
-                  drive.filename().string().c_str(), run.frames.size(), report["bridged_frames"].size(), mean_inliers,
-                  report["timing_ms"]["per_frame"].get<double>());
+    if (run) {
+      std::snprintf(line, sizeof line, "%s: %zu frames, %zu bridged, %.1f inliers and %.1f ms a frame\n",
+                    drive.filename().string().c_str(), run->frames.size(), report["bridged_frames"].size(),
+                    mean_inliers, report["timing_ms"]["per_frame"].get<double>());
+    } else {
+      std::snprintf(line, sizeof line, "%s: %zu poses of %s\n", drive.filename().string().c_str(), estimate.size(),
+                    eval->estimate.c_str());
+    }
     summary += line;
     for (const char* key : {"evaluation", "evaluation_at_image_times"}) {
       const nlohmann::json& e = report[key];

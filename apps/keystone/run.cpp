@@ -55,29 +55,29 @@ class StopOnSignal {
   void (*previous_term_)(int) = SIG_DFL;
 };
 
-// One JSON record per line, each flushed whole. The file grows as
-// `frames.jsonl.part` and is renamed on finish(), so an earlier run's file stays
-// until a new one is complete; a failed write cuts the file back to its last
-// whole line.
-class JsonLinesFile {
+// A file of records, one per line (JSON lines, KITTI poses), each flushed whole.
+// The file grows as `NAME.part` and is renamed on finish(), so an earlier run's
+// file stays until a new one is complete; a failed write cuts the file back to its
+// last whole line.
+class LinesFile {
  public:
-  explicit JsonLinesFile(fs::path path) : path_(std::move(path)), partial_(path_.string() + ".part") {
+  explicit LinesFile(fs::path path) : path_(std::move(path)), partial_(path_.string() + ".part") {
     file_ = std::fopen(partial_.c_str(), "wb");
     require(file_ != nullptr, partial_.string() + ": cannot create the file");
   }
   // Whatever ends the run, the records so far are kept, complete.
-  ~JsonLinesFile() {
+  ~LinesFile() {
     try {
       finish();
     } catch (const std::exception&) {
       // A destructor must not throw; finish() explicitly to learn of a failure.
     }
   }
-  JsonLinesFile(const JsonLinesFile&) = delete;
-  JsonLinesFile& operator=(const JsonLinesFile&) = delete;
+  LinesFile(const LinesFile&) = delete;
+  LinesFile& operator=(const LinesFile&) = delete;
 
-  void write(const nlohmann::json& record) {
-    const std::string line = record.dump() + "\n";
+  // One record: text ending in a newline.
+  void write(const std::string& line) {
     if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0) {
       std::fclose(file_);
       file_ = nullptr;
@@ -210,7 +210,7 @@ std::string progress_line(std::int64_t frames, double fps, std::int64_t dropped,
   std::ostringstream line;
   line << std::fixed << std::setprecision(1) << "run: " << frames << " frames, " << fps << " fps, " << dropped
        << " dropped |";
-  for (const char* stage : {"read", "rectify", "regions", "lines", "tracking", "faces", "write", "total"}) {
+  for (const char* stage : {"read", "rectify", "regions", "lines", "tracking", "odometry", "faces", "write", "total"}) {
     if (medians.contains(stage)) line << ' ' << stage << ' ' << medians[stage].get<double>() << " ms";
   }
   return line.str();
@@ -271,6 +271,9 @@ void add_run_command(CLI::App& app) {
       ->expected(1, 2);
   cmd->add_flag("--regions", args->regions, "run the six-stage region stereo pipeline");
   cmd->add_flag("--lines", args->lines, "run line stereo with frame-to-frame line tracks");
+  cmd->add_flag("--odometry", args->perception.odometry,
+                "estimate the camera's motion from the tracked lines (implies --lines; needs a calibration); "
+                "OUT/poses.txt gets the KITTI pose text");
   cmd->add_option("--faces", args->faces, "detect faces with this Haar cascade (OpenCV XML); distances need --calib");
   cmd->add_option("--out", args->out,
                   "write frames.jsonl, summary.json and the overlays to this folder (default: JSON lines on "
@@ -306,7 +309,8 @@ void add_run_command(CLI::App& app) {
 
   cmd->callback([args] {
     Args& a = *args;
-    if (!a.regions && !a.lines && a.faces.empty()) a.regions = a.lines = true;
+    if (!a.regions && !a.lines && a.faces.empty() && !a.perception.odometry) a.regions = a.lines = true;
+    a.lines = a.lines || a.perception.odometry;
     a.perception.regions = a.regions;
     a.perception.lines = a.lines;
     a.perception.region.constraints.max_disparity = a.perception.line.max_disparity / a.perception.region_scale;
@@ -326,8 +330,9 @@ void add_run_command(CLI::App& app) {
     const std::optional<CameraCalibration> calibration = find_calibration(a.calib, a.source);
     std::unique_ptr<FrameSource> source = open_frame_source(a.source, a.source_options);
 
-    std::optional<JsonLinesFile> records;
+    std::optional<LinesFile> records, poses;
     if (!a.out.empty()) records.emplace(fs::path(a.out) / "frames.jsonl");
+    if (!a.out.empty() && a.perception.odometry) poses.emplace(fs::path(a.out) / "poses.txt");
     std::optional<StereoRectifier> rectifier;
     std::optional<Perception> perception;
     std::optional<VideoSink> video;
@@ -404,8 +409,9 @@ void add_run_command(CLI::App& app) {
       timing["perception"] = seen.timing.total;
       timing["write"] = stage.lap_ms();
       timing["total"] = read_ms + rectify_ms + seen.timing.total + timing["write"].get<double>();
+      if (poses && seen.odometry) poses->write(kitti_pose_text({seen.odometry->pose}));
       if (records) {
-        records->write(record);
+        records->write(record.dump() + "\n");
       } else {
         print_to_stdout(record.dump() + "\n");
       }
@@ -428,6 +434,7 @@ void add_run_command(CLI::App& app) {
     const ResourceUse at_end = resource_use();
     if (video) video->close();
     if (records) records->finish();
+    if (poses) poses->finish();
     require(frames > 0, source->description() + ": no frame could be processed: " + end_reason);
     const nlohmann::json summary = {{"source", source->description()},
                                     {"frames", frames},

@@ -149,6 +149,10 @@ class StereoOdometry {
   StereoOdometry(const StereoCalibration& calibration, const OdometryParams& params = {});
 
   OdometryFrame process(ImageView<const Gray8> left, ImageView<const Gray8> right);
+  // The same from stereo matches and their tracks made elsewhere (the live loop's
+  // line perception, with its own parameters): triangulation, association and
+  // motion only; the tracks are one per left segment of `stereo`, in its order.
+  OdometryFrame update(const LineStereoResult& stereo, const std::vector<TrackedSegment>& tracks);
   // The stereo result of the frame last processed (its disparity map feeds the map).
   const LineStereoResult& last_stereo() const { return stereo_; }
 
@@ -165,6 +169,9 @@ class StereoOdometry {
 
 // KITTI odometry pose text of a trajectory: one line of 12 numbers per pose.
 std::string kitti_pose_text(const Trajectory& poses);
+// And back: every non-empty line 12 finite numbers (a 3x4 row-major pose whose
+// rotation is orthonormal to 1e-6), or an InputError naming `name` and the line.
+Trajectory parse_kitti_pose_text(std::string_view text, const std::string& name);
 
 // ---- Evaluation against GPS/IMU ---------------------------------------------------
 

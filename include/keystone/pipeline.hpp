@@ -15,6 +15,7 @@
 #include "keystone/image.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/line_track.hpp"
+#include "keystone/odometry.hpp"
 #include "keystone/regions.hpp"
 
 namespace keystone {
@@ -34,6 +35,12 @@ struct PerceptionParams {
   // parameters are not used: the stereo matcher's segments are tracked).
   LineTrackParams track;
 
+  // Ego-motion from the line perception's matches and tracks (keystone/odometry.hpp):
+  // needs lines and a calibration. Its own stereo and tracking parameters are not
+  // used; the rest (depth range, RANSAC) is.
+  bool odometry = false;
+  OdometryParams motion;
+
   // Faces run when the Perception has a cascade; their distance needs a calibration.
   FaceDistanceParams faces;
 
@@ -45,7 +52,7 @@ struct PerceptionParams {
 };
 
 struct PerceptionTiming {
-  double gray = 0, regions = 0, lines = 0, tracking = 0, faces = 0, total = 0;  // ms
+  double gray = 0, regions = 0, lines = 0, tracking = 0, odometry = 0, faces = 0, total = 0;  // ms
 };
 
 struct FramePerception {
@@ -54,6 +61,7 @@ struct FramePerception {
   int region_scale = 1;
   std::optional<LineStereoResult> lines;
   std::vector<TrackedSegment> tracks;  // one per left segment of lines, in its order
+  std::optional<OdometryFrame> odometry;
   // With a calibration every face carries its distance; without one only its box
   // (match.found false, distance +inf).
   std::optional<std::vector<FaceDistance>> faces;
@@ -80,6 +88,7 @@ class Perception {
   std::optional<FaceDetector> detector_;
   std::optional<StereoCalibration> calibration_;
   LineTracker tracker_;
+  std::optional<StereoOdometry> odometry_;  // made at the first frame, for its size
 };
 
 // The frame's record, one line of `keystone run`'s frames.jsonl (without the
@@ -90,8 +99,9 @@ class Perception {
 //  "lines":{"left_segments","right_segments","dy","dy_slope","density",
 //           "matches":[{"left":[x1,y1,x2,y2],"disparity":[d1,d2],"confidence","track","age","depth_m":[z1,z2]}],
 //           "tracks":n, "tracked_5":n},
+//  "odometry":{"pose":[3x4 camera-to-world, row-major],"features","correspondences","inliers","rms_px","bridged"},
 //  "faces":[{"box","patch","disparity","dy","distance_m","confidence","zncc","second_zncc"}],
-//  "timing_ms":{"gray","regions","lines","tracking","faces","total"}}
+//  "timing_ms":{"gray","regions","lines","tracking","odometry","faces","total"}}
 // Absent perceptions are absent keys.
 nlohmann::json perception_record(const FramePerception& frame, const std::optional<StereoCalibration>& calibration);
 

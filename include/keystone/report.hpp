@@ -8,6 +8,7 @@
 #include "keystone/face_distance.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/lines.hpp"
+#include "keystone/odometry.hpp"
 #include "keystone/regions.hpp"
 
 namespace keystone {
@@ -34,5 +35,9 @@ inline nlohmann::json number_or_null(double value) { return std::isfinite(value)
 // {"box":[x,y,w,h],"patch":[x,y,w,h],"disparity","dy","distance_m","confidence",
 //  "zncc","second_zncc"}; disparity, dy and distance_m are null when unmeasured.
 nlohmann::json face_distance_report(const FaceDistance& face);
+
+// {"pose":[12 numbers, camera-to-world 3x4 row-major],"features","correspondences",
+//  "inliers","rms_px","bridged","timing_ms":{"stereo","tracking","motion","total"}}
+nlohmann::json odometry_frame_report(const OdometryFrame& frame);
 
 }  // namespace keystone

@@ -8,6 +8,7 @@
 #include "keystone/dataset.hpp"
 #include "keystone/io.hpp"
 #include "keystone/odometry.hpp"
+#include "test_support.hpp"
 
 namespace keystone {
 namespace {
@@ -75,6 +76,21 @@ TEST(StereoOdometry, PoseTextHasTwelveNumbersALine) {
   EXPECT_DOUBLE_EQ(values[12 + 3], 1);
   EXPECT_DOUBLE_EQ(values[12 + 7], 2);
   EXPECT_DOUBLE_EQ(values[12 + 11], 3);
+}
+
+TEST(StereoOdometry, PoseTextReadsBackWhatWasWritten) {
+  Pose3 p = Pose3::Identity();
+  p.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  p.translation() = Eigen::Vector3d(-4, 0.5, 80);
+  const Trajectory back = parse_kitti_pose_text(kitti_pose_text({Pose3::Identity(), p}) + "\n", "poses.txt");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_LT((back[1].matrix() - p.matrix()).cwiseAbs().maxCoeff(), 1e-8);
+  const auto refuses = [](const std::string& text, const std::string& mention) {
+    return test_support::throws_input_error([&] { parse_kitti_pose_text(text, "poses.txt"); }, mention);
+  };
+  EXPECT_TRUE(refuses("1 0 0 0 0 1 0 0 0 0 1\n", "poses.txt: line 1 has 11 numbers"));
+  EXPECT_TRUE(refuses("1 0 0 0 0 1 0 0 0 0 1 0\n2 0 0 0 0 1 0 0 0 0 1 0\n", "line 2: the rotation is not orthonormal"));
+  EXPECT_TRUE(refuses("1 0 0 0 0 1 0 0 0 0 1 nan\n", "line 1"));
 }
 
 TEST(StereoOdometry, FollowsTheFirstFramesOfTheKittiDrive) {

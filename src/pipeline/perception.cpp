@@ -82,6 +82,8 @@ nlohmann::json lines_record(const LineStereoResult& lines, const std::vector<Tra
 void PerceptionParams::validate() const {
   require(region_scale >= 1 && region_scale <= 8, "region scale: must be 1 to 8");
   require(threads == 1 || threads == 2, "threads: must be 1 or 2");
+  require(!odometry || lines, "odometry: needs the line perception");
+  motion.validate();
   region.validate();
   line.validate();
   track.validate();
@@ -94,6 +96,7 @@ Perception::Perception(const PerceptionParams& params, std::optional<HaarCascade
   params_.validate();
   if (cascade) detector_.emplace(std::move(*cascade));
   if (calibration_) calibration_->validate("calibration");
+  require(!params_.odometry || calibration_, "odometry: needs a calibration (--calib)");
 }
 
 FramePerception Perception::process(ImageView<const Rgb8> left, ImageView<const Rgb8> right) {
@@ -136,6 +139,11 @@ FramePerception Perception::process(ImageView<const Rgb8> left, ImageView<const 
     out.timing.lines = stage.lap_ms();
     out.tracks = tracker_.track(gray_left, out.lines->left);
     out.timing.tracking = stage.lap_ms();
+    if (params_.odometry) {
+      if (!odometry_) odometry_.emplace(calibration_->for_image_size(out.width, out.height, "calibration"), params_.motion);
+      out.odometry = odometry_->update(*out.lines, out.tracks);
+      out.timing.odometry = stage.lap_ms();
+    }
   }
   if (detector_) {
     if (calibration_) {
@@ -164,6 +172,12 @@ nlohmann::json perception_record(const FramePerception& frame, const std::option
     record["lines"] = lines_record(*frame.lines, frame.tracks, scaled);
     timing["lines"] = frame.timing.lines;
     timing["tracking"] = frame.timing.tracking;
+  }
+  if (frame.odometry) {
+    nlohmann::json odometry = odometry_frame_report(*frame.odometry);
+    odometry.erase("timing_ms");
+    record["odometry"] = std::move(odometry);
+    timing["odometry"] = frame.timing.odometry;
   }
   if (frame.faces) {
     nlohmann::json faces = nlohmann::json::array();

@@ -85,6 +85,28 @@ TEST(Perception, TwoThreadsFindWhatOneFinds) {
   EXPECT_EQ(record(1), record(2));
 }
 
+// Odometry rides on the line perception: a still scene gives a still camera.
+TEST(Perception, OdometryFromTheLineTracks) {
+  const Image<Rgb8> left = doubled(render(standard_shapes(), false)), right = doubled(render(standard_shapes(), true));
+  PerceptionParams params;
+  params.lines = params.odometry = true;
+  Perception perception(params, std::nullopt, scene_calibration());
+  FramePerception frame;
+  for (int i = 0; i < 3; ++i) frame = perception.process(left, right);
+  ASSERT_TRUE(frame.odometry.has_value());
+  EXPECT_GT(frame.odometry->features, 0);
+  EXPECT_LT(frame.odometry->pose.translation().norm(), 1e-3);
+  const nlohmann::json record = perception_record(frame, perception.calibration());
+  EXPECT_EQ(record["odometry"]["pose"].size(), 12u);
+  EXPECT_TRUE(record["timing_ms"].contains("odometry"));
+
+  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); },
+                                               "odometry: needs a calibration"));
+  params.lines = false;
+  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, scene_calibration()); },
+                                               "odometry: needs the line perception"));
+}
+
 TEST(Perception, RefusesBadParametersAndViewsOfDifferentSizes) {
   PerceptionParams params;
   params.region_scale = 0;
