@@ -9,10 +9,12 @@
 #include <memory>
 #include <string>
 
+#include "keystone/camera.hpp"
 #include "keystone/faces.hpp"
 #include "keystone/io.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/lines.hpp"
+#include "keystone/pipeline.hpp"
 #include "keystone/regions.hpp"
 
 namespace keystone::cli {
@@ -107,6 +109,21 @@ struct LineStereoOutputs {
 };
 std::vector<OutputFile> line_stereo_outputs(const LineStereoResult& result, ImageView<const Gray8> left,
                                             double max_disparity, const LineStereoOutputs& outputs);
+
+// keystone run's loop (also the demo's): frames from `source`, the perceptions on
+// each, records to `out` (frames.jsonl, summary.json, poses.txt) or standard output.
+// Returns the summary.
+struct LiveLoopOptions {
+  std::vector<std::string> source, calib;  // as open_frame_source and read_camera_calibration take them
+  PerceptionParams perception;
+  std::string faces;  // a Haar cascade, or none
+  std::string out, overlay_video;
+  bool overlay_images = false, quiet = false;
+  std::int64_t max_frames = 0;  // 0 = until the source ends
+  double progress_s = 1.0, video_fps = 10;
+  FrameSourceOptions source_options;
+};
+nlohmann::json run_live_loop(const LiveLoopOptions& options);
 
 // Prints a command's result; a failed write (a closed pipe, a full disk) is an error.
 void print_to_stdout(const std::string& text);

@@ -133,9 +133,20 @@ void add_demo_command(CLI::App& app) {
     if (face_image) {
       std::cout << "  faces: " << faces.size() << " in " << args->faces << ", " << faces_ms << " ms\n";
     }
+    // The live loop on the same pair, replayed as a short sequence.
+    LiveLoopOptions live;
+    live.source = {args->left, args->right};
+    live.perception.regions = live.perception.lines = true;
+    live.out = (out / "run").string();
+    live.quiet = true;
+    live.max_frames = 10;
+    live.source_options.loop = true;
+    const nlohmann::json summary = run_live_loop(live);
+    std::cout << "  live loop (keystone run, regions and lines): " << summary["frames"] << " frames at "
+              << summary["fps"].get<double>() << " fps\n";
     std::cout << "  outputs in " << fs::absolute(out).lexically_normal().string()
               << "/: regions.json, regions_disparity.pfm, regions/{segments,hulls,matches}.png, lines.json, lines.png, "
-                 "lines_stereo.json, lines_disparity.pfm, lines_stereo.png"
+                 "lines_stereo.json, lines_disparity.pfm, lines_stereo.png, run/{frames.jsonl,summary.json}"
               << (face_image ? ", faces.json, faces.png" : "") << "\n";
   });
 }

@@ -246,15 +246,10 @@ std::optional<CameraCalibration> find_calibration(const std::vector<std::string>
 }  // namespace
 
 void add_run_command(CLI::App& app) {
-  struct Args {
-    std::vector<std::string> source, calib;
-    bool regions = false, lines = false, loop = false, overlay_images = false, quiet = false;
-    std::string faces, out, overlay_video, camera_size = "640x480";
-    std::int64_t max_frames = 0;
-    double progress_s = 1.0, video_fps = 10;
-    PerceptionParams perception;
+  struct Args : LiveLoopOptions {
+    bool regions = false, lines = false, loop = false;
+    std::string camera_size = "640x480";
     FaceDetectOptions face_detection;
-    FrameSourceOptions source_options;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -315,11 +310,16 @@ void add_run_command(CLI::App& app) {
     a.perception.lines = a.lines;
     a.perception.region.constraints.max_disparity = a.perception.line.max_disparity / a.perception.region_scale;
     a.perception.faces.detection = a.face_detection.validated();
+    std::tie(a.source_options.camera_width, a.source_options.camera_height) = parse_size(a.camera_size);
+    a.source_options.loop = a.loop;
+    run_live_loop(a);
+  });
+}
+
+nlohmann::json run_live_loop(const LiveLoopOptions& a) {
     a.perception.validate();
     require(a.max_frames >= 0, "--max-frames: must be 0 or more");
     require(a.progress_s > 0, "--progress: must be positive");
-    std::tie(a.source_options.camera_width, a.source_options.camera_height) = parse_size(a.camera_size);
-    a.source_options.loop = a.loop;
     require(!a.overlay_images || !a.out.empty(), "--overlay-images: needs --out");
     if (!a.out.empty()) prepare_output_folder(a.out);
     if (!a.overlay_video.empty()) check_output_path(a.overlay_video);
@@ -454,7 +454,7 @@ void add_run_command(CLI::App& app) {
       std::cerr << progress_line(frames, double(frames) / wall_s, source->dropped(), times.medians()) << "\n"
                 << "run: " << end_reason << "\n";
     }
-  });
+    return summary;
 }
 
 }  // namespace keystone::cli

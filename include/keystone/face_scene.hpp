@@ -40,7 +40,7 @@ std::vector<FaceCrop> load_face_crops(const std::filesystem::path& annotations, 
 
 // An ideal rectified rig: both cameras alike, the right one baseline_m to the right,
 // principal points at the image centre.
-struct StereoRig {
+struct IdealRig {
   int width = 640, height = 480;
   double focal_px = 700;
   double baseline_m = 0.12;
@@ -48,7 +48,7 @@ struct StereoRig {
 };
 
 struct FaceSceneParams {
-  StereoRig rig;
+  IdealRig rig;
   // Physical width of the annotated box. MIT+CMU boxes span brows to mouth, about
   // 9 cm on an adult, which makes the Haar detector's box about 16 cm, a face's width.
   double face_width_m = 0.09;

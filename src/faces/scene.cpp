@@ -49,7 +49,7 @@ std::vector<FaceCrop> load_face_crops(const fs::path& annotations, int min_side,
 
 // ---- Rendering ---------------------------------------------------------------------
 
-StereoCalibration StereoRig::calibration() const {
+StereoCalibration IdealRig::calibration() const {
   StereoCalibration c;
   c.fx = c.fy = focal_px;
   // The image centre, pixel centres being at integers.
