@@ -101,6 +101,43 @@ template <typename F>
   return ::testing::AssertionFailure() << "did not throw (expected an InputError mentioning \"" << mention << "\")";
 }
 
+// ---- Hand-made PNG files, for layouts and lies Keystone's writer never produces ----
+
+inline std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < size; ++i) {
+    crc ^= data[i];
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+inline void append_be32(std::vector<std::uint8_t>& out, std::uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<std::uint8_t>(v >> shift));
+}
+
+inline void append_png_chunk(std::vector<std::uint8_t>& png, const char type[4], const std::vector<std::uint8_t>& data) {
+  append_be32(png, static_cast<std::uint32_t>(data.size()));
+  std::vector<std::uint8_t> typed(type, type + 4);
+  typed.insert(typed.end(), data.begin(), data.end());
+  png.insert(png.end(), typed.begin(), typed.end());
+  append_be32(png, crc32(typed.data(), typed.size()));
+}
+
+// A well-formed PNG header (valid CRCs) declaring an 8-bit gray image of any size,
+// followed by a token IDAT chunk and IEND: enough for a reader to learn the size.
+inline std::vector<std::uint8_t> png_declaring(std::uint32_t width, std::uint32_t height) {
+  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  std::vector<std::uint8_t> ihdr;
+  append_be32(ihdr, width);
+  append_be32(ihdr, height);
+  ihdr.insert(ihdr.end(), {8, 0, 0, 0, 0});  // bit depth 8, gray, deflate, adaptive filter, no interlace
+  append_png_chunk(png, "IHDR", ihdr);
+  append_png_chunk(png, "IDAT", {0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01});
+  append_png_chunk(png, "IEND", {});
+  return png;
+}
+
 // True for the names write_file_atomically gives its temporaries: ".<name>.tmp<n>".
 inline bool looks_like_temporary(const std::string& name) {
   return !name.empty() && name[0] == '.' && name.find(".tmp") != std::string::npos;

@@ -41,12 +41,14 @@ void add_demo_command(CLI::App& app) {
   CLI::Option* ground_truth_given = cmd->add_option("--ground-truth", args->ground_truth,
                   "left disparity ground truth (8-bit PNG, value = disparity; skipped when missing)")
       ->capture_default_str();
-  cmd->add_option("--faces", args->faces, "image for face detection (skipped when the default is missing)")
-      ->capture_default_str();
-  cmd->add_option("--cascade", args->cascade, "Haar cascade for the faces")->capture_default_str();
+  CLI::Option* faces_given =
+      cmd->add_option("--faces", args->faces, "image for face detection (skipped when the default is missing)")
+          ->capture_default_str();
+  CLI::Option* cascade_given =
+      cmd->add_option("--cascade", args->cascade, "Haar cascade for the faces")->capture_default_str();
   cmd->add_option("--out", args->out, "output folder")->capture_default_str();
   args->options.add_to(*cmd);
-  cmd->callback([args, ground_truth_given] {
+  cmd->callback([args, ground_truth_given, faces_given, cascade_given] {
     const RegionStereoParams params = args->options.params();
     const Image<Rgb8> left = read_rgb8(args->left);
     const Image<Rgb8> right = read_rgb8(args->right);
@@ -74,7 +76,9 @@ void add_demo_command(CLI::App& app) {
     std::optional<Image<Gray8>> face_image;
     std::vector<Rect> faces;
     double faces_ms = 0;
-    if (fs::exists(args->faces) && fs::exists(args->cascade)) {
+    // Like the ground truth: the defaults may be missing, files named on the command line must exist.
+    const bool named = faces_given->count() > 0 || cascade_given->count() > 0;
+    if (named || (fs::exists(args->faces) && fs::exists(args->cascade))) {
       face_image = read_gray8(args->faces);
       FaceDetector detector(load_haar_cascade(args->cascade));
       Stopwatch watch;

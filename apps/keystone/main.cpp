@@ -1,3 +1,4 @@
+#include <cstdio>
 #include <iostream>
 
 #include "commands.hpp"
@@ -40,6 +41,12 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "keystone: internal error: " << e.what() << "\n";
     return 1;
+  }
+  // Tables and summaries printed with std::cout or printf are only known to have
+  // arrived (not lost to a full disk or a closed pipe) once flushed.
+  if (!std::cout.flush() || std::fflush(stdout) != 0) {
+    std::cerr << "keystone: standard output: write failed\n";
+    return 2;
   }
   return 0;
 }

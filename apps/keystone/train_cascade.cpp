@@ -89,6 +89,16 @@ void add_train_cascade_command(CLI::App& app) {
     p.validate();
     require(args->roots.empty() || args->roots.size() == args->positives.size(),
             "give one --root per --positives file, or none");
+    // Every input is read before anything is written, so that a bad one leaves no
+    // settings.json (nor an empty --out folder) behind.
+    Stopwatch watch;
+    std::vector<AnnotatedImage> annotated;
+    for (std::size_t i = 0; i < args->positives.size(); ++i) {
+      const auto images = read_face_annotations(args->positives[i], args->roots.empty() ? "" : args->roots[i]);
+      annotated.insert(annotated.end(), images.begin(), images.end());
+    }
+    const std::vector<Image<Gray8>> positives = positive_windows(annotated, p);
+    NegativeMiner negatives(sequence_frames(args->negatives));
     const fs::path out(args->out);
     prepare_output_folder(out);
     const fs::path cascade_path = out / "cascade.xml", settings_path = out / "settings.json";
@@ -111,14 +121,6 @@ void add_train_cascade_command(CLI::App& app) {
       return;
     }
 
-    Stopwatch watch;
-    std::vector<AnnotatedImage> annotated;
-    for (std::size_t i = 0; i < args->positives.size(); ++i) {
-      const auto images = read_face_annotations(args->positives[i], args->roots.empty() ? "" : args->roots[i]);
-      annotated.insert(annotated.end(), images.begin(), images.end());
-    }
-    const std::vector<Image<Gray8>> positives = positive_windows(annotated, p);
-    NegativeMiner negatives(sequence_frames(args->negatives));
     std::size_t boxes = 0;
     for (const AnnotatedImage& a : annotated) boxes += a.boxes.size();
     print_to_stdout(std::to_string(positives.size()) + " positive windows from " + std::to_string(boxes) + " boxes, " +

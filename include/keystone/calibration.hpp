@@ -17,6 +17,8 @@
 //     `imageSize` / `image_size` ([w, h]) or `image_width` + `image_height` if given.
 // Every malformed or incomplete file is an InputError of one line naming the file
 // and the problem.
+//
+// Thread safety: the readers keep no state; a StereoCalibration is a plain value.
 #pragma once
 
 #include <filesystem>

@@ -56,6 +56,8 @@ struct HaarStage {
   int first_tree = 0, tree_count = 0;
 };
 
+// Thread safety: a plain value, const after loading: one cascade may be read by any
+// number of threads (each FaceDetector takes its own copy).
 struct HaarCascade {
   int window_width = 0, window_height = 0;
   std::vector<HaarStage> stages;

@@ -74,6 +74,8 @@ struct StageReport {
 };
 
 // Mines negative windows the current cascade accepts from a list of negative images.
+// Thread safety: one object per training run; train_cascade's own worker threads
+// (params.threads) never call it.
 class NegativeMiner {
  public:
   explicit NegativeMiner(std::vector<std::filesystem::path> images);

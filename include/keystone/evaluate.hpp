@@ -38,6 +38,7 @@ DisparityMetrics evaluate_disparity(ImageView<const GrayF> estimate, ImageView<c
 
 // The metrics of several maps pooled over all their pixels, as if one map: every
 // evaluated pixel of every scene counts once.
+// Thread safety: add() mutates: one object per thread, or pool the results afterwards.
 class DisparityMetricsPool {
  public:
   void add(const DisparityMetrics& m);

@@ -38,6 +38,8 @@ struct FaceDetectParams {
 
 // A detector owns its cascade and the working memory of the scan, which it reuses
 // from one image to the next; it is not safe to share between threads.
+// Thread safety: one object per thread (detect() writes the scan's memory). Detectors
+// made from copies of one loaded HaarCascade run in parallel (tests/concurrency_test.cpp).
 class FaceDetector {
  public:
   explicit FaceDetector(HaarCascade cascade);

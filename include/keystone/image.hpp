@@ -4,6 +4,8 @@
 // non-owning, strided window onto pixels someone else owns. Stages take views and
 // return owning images, so the caller always decides lifetimes. Use a const pixel
 // type (ImageView<const Gray8>) for read-only views; an Image converts to both.
+// Thread safety: like std::vector: any number of threads may read one image (or views
+// of it) at once; a thread writing pixels must be the only one using them.
 #pragma once
 
 #include <algorithm>

@@ -14,6 +14,7 @@
 
 namespace keystone {
 
+// Thread safety: const after construction; shareable between threads.
 template <typename Acc>
 class IntegralImage {
  public:

@@ -6,6 +6,9 @@
 // message names the file. Writers encode into memory and then replace the target
 // atomically (temporary file + rename), so a failed write never leaves a partial
 // file behind and never destroys an existing one.
+//
+// Thread safety: no state between calls; readers and writers may run on any number
+// of threads. Two writes to one path at once leave one complete file (the last rename).
 #pragma once
 
 #include <cstdint>
@@ -48,7 +51,7 @@ void write_pnm(const std::filesystem::path& path, ImageView<const Gray16> image)
 // +infinity where unknown.
 //
 // PFM (Middlebury): rows stored bottom-up, little-endian written, +inf = unknown.
-// Reading accepts either byte order; NaN is read as unknown.
+// Reading accepts either byte order; NaN is read as unknown, -inf is refused.
 Image<GrayF> read_pfm(const std::filesystem::path& path);
 void write_pfm(const std::filesystem::path& path, ImageView<const GrayF> disparity);
 // 16-bit PNG (KITTI): disparity = value / 256, 0 = unknown. Writing rounds to the

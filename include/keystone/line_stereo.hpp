@@ -23,6 +23,9 @@
 //
 // Segments within min_angle of horizontal are not matched: their crossing with
 // a row slides along them, so their disparity is ill-determined.
+//
+// Thread safety: line_stereo and estimate_vertical_offset keep no state between
+// calls; any number of threads may run them at once.
 #pragma once
 
 #include <numbers>

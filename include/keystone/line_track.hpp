@@ -41,6 +41,8 @@ struct TrackedSegment {
   int age = 1;    // frames the track has been seen in, this one included
 };
 
+// Thread safety: one object per thread (and per camera): track() updates the previous
+// frame it keeps. Trackers on different threads share nothing.
 class LineTracker {
  public:
   explicit LineTracker(const LineTrackParams& params = {});

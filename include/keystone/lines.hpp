@@ -16,6 +16,9 @@
 // Coordinates: pixel centres at integer (x, y), y down. A segment runs from p1 to
 // p2 with the brighter side on its right (looking from p1 to p2, y down), so the
 // direction tells the edge's polarity.
+//
+// Thread safety: extract_lines keeps no state between calls; any number of threads
+// may run it at once, on different images or the same one.
 #pragma once
 
 #include <numbers>

@@ -5,6 +5,9 @@
 // Coordinates: pixel centres sit at integer (x, y), x to the right, y down. A
 // pixel covers the unit square around its centre, so a region's hull is built on
 // pixel corners and a one-pixel region has a hull of area 1.
+//
+// Thread safety: every function here keeps no state between calls; any number of
+// threads may run region_stereo (or its stages) at once.
 #pragma once
 
 #include <array>

@@ -5,6 +5,7 @@
 
 namespace keystone {
 
+// Thread safety: one object per thread (lap_ms() moves its start).
 class Stopwatch {
  public:
   Stopwatch() : start_(Clock::now()) {}

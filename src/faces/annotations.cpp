@@ -21,7 +21,14 @@ fs::path resolve(const fs::path& root, const std::string& file) {
   return p.is_absolute() ? p : root / p;
 }
 
-bool valid_box(const Rect& r) { return r.width > 0 && r.height > 0; }
+// No image side exceeds 2^20 (io's limit), so neither does a box on one; the bound
+// also keeps sums such as 2 * x + width, which the evaluation computes, inside int.
+constexpr int kMaxCoordinate = 1 << 20;
+
+bool valid_box(const Rect& r) {
+  const auto within = [](int v, int low) { return v >= low && v <= kMaxCoordinate; };
+  return within(r.width, 1) && within(r.height, 1) && within(r.x, -kMaxCoordinate) && within(r.y, -kMaxCoordinate);
+}
 
 std::vector<AnnotatedImage> parse_dlib_xml(std::string_view text, const std::string& name, const fs::path& root) {
   const auto fail = [&](int line, const std::string& what) -> void {
@@ -47,7 +54,7 @@ std::vector<AnnotatedImage> parse_dlib_xml(std::string_view text, const std::str
                             box->QueryIntAttribute("width", &r.width) == tinyxml2::XML_SUCCESS &&
                             box->QueryIntAttribute("height", &r.height) == tinyxml2::XML_SUCCESS;
       if (!complete) fail(box->GetLineNum(), "<box> needs integer top, left, width and height attributes");
-      if (!valid_box(r)) fail(box->GetLineNum(), "<box> has a width or height below 1");
+      if (!valid_box(r)) fail(box->GetLineNum(), "<box> has a width or height below 1, or a value beyond 2^20");
       (box->BoolAttribute("ignore", false) ? entry.ignored : entry.boxes).push_back(r);
     }
     out.push_back(std::move(entry));
@@ -88,7 +95,7 @@ std::vector<AnnotatedImage> parse_box_list(std::string_view text, const std::str
       const std::size_t k = 2 + 4 * static_cast<std::size_t>(b);
       const Rect r{integer(k, "box x"), integer(k + 1, "box y"), integer(k + 2, "box width"),
                    integer(k + 3, "box height")};
-      if (!valid_box(r)) fail("box " + std::to_string(b + 1) + " has a width or height below 1");
+      if (!valid_box(r)) fail("box " + std::to_string(b + 1) + " has a width or height below 1, or a value beyond 2^20");
       entry.boxes.push_back(r);
     }
     out.push_back(std::move(entry));

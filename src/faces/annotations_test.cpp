@@ -53,6 +53,13 @@ TEST(FaceAnnotations, MalformedInputIsOneLineNamingTheFileAndLine) {
                                  "b.txt:1: box height: expected an integer, found \"q\""));
   EXPECT_TRUE(throws_input_error([] { parse_face_annotations("a.png 1 0 0 0 5\n", "b.txt", "."); },
                                  "width or height below 1"));
+  // Coordinates beyond any image's size would overflow the evaluation's sums (2 * x + width).
+  EXPECT_TRUE(throws_input_error([] { parse_face_annotations("a.png 1 2147483000 0 2000 5\n", "b.txt", "."); },
+                                 "b.txt:1: box 1 has a width or height below 1, or a value beyond 2^20"));
+  EXPECT_TRUE(throws_input_error(
+      [] { parse_face_annotations("<dataset><images><image file='a'><box top='-2000000' left='0' width='2' height='2'/>"
+                                  "</image></images></dataset>", "t.xml", "."); },
+      "t.xml:1: <box> has a width or height below 1, or a value beyond 2^20"));
   EXPECT_TRUE(throws_input_error([] { parse_face_annotations("a.png\n", "b.txt", "."); }, "expected `path n x y w h"));
   EXPECT_TRUE(throws_input_error([] { parse_face_annotations("\n# nothing\n", "b.txt", "."); }, "no annotated images"));
   EXPECT_TRUE(throws_input_error([] { read_face_annotations("/nonexistent/boxes.txt"); }, "/nonexistent/boxes.txt"));

@@ -1,3 +1,4 @@
+#include <cstdint>
 #include <string>
 
 #include "keystone/cascade.hpp"
@@ -34,9 +35,10 @@ void HaarCascade::validate() const {
     require(f.rect_count >= 1 && f.rect_count <= 3, "feature " + std::to_string(i) + " must have 1 to 3 rectangles");
     for (int k = 0; k < f.rect_count; ++k) {
       const HaarRect& r = f.rects[static_cast<std::size_t>(k)];
-      const bool inside = r.width >= 0 && r.height >= 0 && r.x >= 0 && r.y >= 0 &&
-                          (f.tilted ? r.x - r.height >= 0 && r.x + r.width <= w && r.y + r.width + r.height <= h
-                                    : r.x + r.width <= w && r.y + r.height <= h);
+      // In 64 bits: a file's coordinates may be anything up to INT_MAX, and their sums must not overflow.
+      const std::int64_t x = r.x, y = r.y, rw = r.width, rh = r.height;
+      const bool inside = rw >= 0 && rh >= 0 && x >= 0 && y >= 0 &&
+                          (f.tilted ? x - rh >= 0 && x + rw <= w && y + rw + rh <= h : x + rw <= w && y + rh <= h);
       require(inside, "feature " + std::to_string(i) + " has a " + (f.tilted ? "tilted " : "") +
                           "rectangle outside the " + std::to_string(w) + "x" + std::to_string(h) + " window");
     }
@@ -54,7 +56,8 @@ void HaarCascade::validate() const {
       if (stumps) continue;  // OpenCV ignores a stump's child indices
       for (int next : {node.left, node.right}) {
         // Children after their parent: the walk from the root always ends at a leaf.
-        const bool valid = next > 0 ? next > n && next < tree.node_count : -next <= tree.node_count;
+        // (next >= -node_count rather than -next <= node_count: INT_MIN has no negation.)
+        const bool valid = next > 0 ? next > n && next < tree.node_count : next >= -tree.node_count;
         require(valid, "a tree node has child index " + std::to_string(next) + " (neither a later node nor a leaf)");
       }
     }

@@ -98,6 +98,15 @@ TEST(FaceCascade, RefusesMalformedAndInconsistentFilesWithOneLine) {
       {current_format(std::string("<_><rects><_>0 0 1 1 1.</_></rects></_><_><rects><_>0 0 1 1 1.</_></rects></_>"),
                       "1 -1 1 0.5 0 -3 0 -0.25"),
        "child index -3"},
+      // UBSan findings in the fuzz build: coordinates whose sums overflow int, a child index without a negation.
+      {current_format("<_><rects><_>2147483000 0 2000 4 -1.</_></rects></_><_><rects><_>0 0 1 1 1.</_></rects></_>"),
+       "outside"},
+      {current_format("<_><rects><_>0 0 1 1 1.</_></rects></_>"
+                      "<_><rects><_>2 2147483647 1 2 1.</_></rects><tilted>1</tilted></_>"),
+       "tilted rectangle outside"},
+      {current_format(std::string("<_><rects><_>0 0 1 1 1.</_></rects></_><_><rects><_>0 0 1 1 1.</_></rects></_>"),
+                      "1 -1 1 0.5 0 -2147483648 0 -0.25"),
+       "child index -2147483648"},
       {current_format(std::string("<_><rects><_>0 0 1 1 1.</_></rects></_>"), "1 -1 0 0.5 0 -2 0 -0.25", "LBP"),
        "LBP cascades are not supported"},
       {current_format(std::string("<_><rects><_>0 0 1 1 1.</_></rects></_>"), "1 -1 0 0.5 0 -2 0 -0.25", "EDGES"),

@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -26,8 +27,11 @@ namespace keystone {
 namespace {
 
 namespace fs = std::filesystem;
+using test_support::append_be32;
+using test_support::append_png_chunk;
 using test_support::bytes_of;
 using test_support::looks_like_temporary;
+using test_support::png_declaring;
 using test_support::read_bytes;
 using test_support::read_string;
 using test_support::TempDir;
@@ -141,41 +145,6 @@ std::vector<std::uint8_t> handmade_pfm(int width, int height, const std::vector<
     for (int x = 0; x < width; ++x) append(file, float_bytes(top_down[static_cast<std::size_t>(y * width + x)], little_endian));
   }
   return file;
-}
-
-std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
-  std::uint32_t crc = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-  }
-  return ~crc;
-}
-
-void append_be32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<std::uint8_t>(v >> shift));
-}
-
-void append_png_chunk(std::vector<std::uint8_t>& png, const char type[4], const std::vector<std::uint8_t>& data) {
-  append_be32(png, static_cast<std::uint32_t>(data.size()));
-  std::vector<std::uint8_t> typed(type, type + 4);
-  append(typed, data);
-  append(png, typed);
-  append_be32(png, crc32(typed.data(), typed.size()));
-}
-
-// A well-formed PNG header (valid CRCs) declaring an 8-bit gray image of any size,
-// followed by a token IDAT chunk and IEND: enough for a reader to learn the size.
-std::vector<std::uint8_t> png_declaring(std::uint32_t width, std::uint32_t height) {
-  std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  std::vector<std::uint8_t> ihdr;
-  append_be32(ihdr, width);
-  append_be32(ihdr, height);
-  append(ihdr, {8, 0, 0, 0, 0});  // bit depth 8, gray, deflate, adaptive filter, no interlace
-  append_png_chunk(png, "IHDR", ihdr);
-  append_png_chunk(png, "IDAT", {0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01});
-  append_png_chunk(png, "IEND", {});
-  return png;
 }
 
 // A complete PNG assembled by hand, for layouts Keystone's writer never produces.
@@ -573,6 +542,14 @@ TEST(Pfm, NanIsReadAsUnknown) {
   EXPECT_EQ(image(3, 0), 2.0f);
 }
 
+// -inf means nothing in a disparity map (+inf is unknown): refused, naming the pixel.
+TEST(Pfm, MinusInfinityIsRefused) {
+  TempDir dir;
+  write_bytes(dir / "minus.pfm", handmade_pfm(2, 2, {1.0f, 2.0f, -std::numeric_limits<float>::infinity(), 3.0f}, true));
+  EXPECT_TRUE(throws_input_error([&] { read_pfm(dir / "minus.pfm"); }, "-infinity at pixel (0, 1)"));
+  EXPECT_TRUE(throws_input_error([&] { read_image(dir / "minus.pfm"); }, "-infinity"));
+}
+
 TEST(Pfm, WritesStridedSubViews) {
   TempDir dir;
   Image<GrayF> image(6, 5);
@@ -764,6 +741,33 @@ TEST_F(BadInput, HugeDimensionsAreRefusedBeforeAllocating) {
   EXPECT_TRUE(refused_as_pfm(file("huge.pfm", "Pf\n1048576 1048576\n-1\n\x01\x02\x03\x04")));
   EXPECT_TRUE(refused_as_pfm(file("wide.pfm", "Pf\n4294967296 1\n-1\n\x01\x02\x03\x04")));
   EXPECT_TRUE(refused(file("huge.png", png_declaring(1000000, 1000000))));
+}
+
+// Within the pixel limit, but far too short for the size it declares: deflate packs at
+// most 1032 bytes into one, so this file cannot hold its 16384 x 16384 pixels, and is
+// refused before they are allocated (256 MB) rather than after.
+TEST_F(BadInput, PngTooShortForItsSizeIsRefusedBeforeAllocating) {
+  EXPECT_TRUE(throws_input_error([&] { read_image(file("lying.png", png_declaring(16384, 16384))); }, "too short"));
+  // A real image that compresses extremely well (all zero) still reads.
+  EXPECT_NO_THROW(read_image(file("flat.png", encode_png(Image<Gray8>(2048, 2048, 0).view()))));
+}
+
+// A valid JPEG whose header is made to claim 16000 x 16000: refused from its size
+// (under one bit per 8x8 block) before the 256 MB of pixels are allocated. The fuzz
+// build found the progressive variant: 56 bytes made libjpeg allocate 489 MB.
+TEST_F(BadInput, JpegTooShortForItsSizeIsRefusedBeforeAllocating) {
+  std::vector<std::uint8_t> jpeg = valid("jpg", [](const fs::path& p) { write_jpeg(p, smooth_rgb(64, 48), 90); });
+  const std::vector<std::uint8_t> sof0 = {0xFF, 0xC0};  // then length (2), precision (1), height (2), width (2)
+  const auto at = std::search(jpeg.begin(), jpeg.end(), sof0.begin(), sof0.end());
+  ASSERT_NE(at, jpeg.end());
+  for (std::ptrdiff_t k : {5, 7}) {
+    at[k] = 16000 >> 8;
+    at[k + 1] = 16000 & 0xFF;
+  }
+  EXPECT_TRUE(throws_input_error([&] { read_image(file("lying.jpg", jpeg)); }, "too short for its declared 16000x16000"));
+  // A real JPEG of flat gray (about 6 bits a block) still reads.
+  write_jpeg(dir_ / "large.jpg", Image<Gray8>(4200, 4100, 90).view());
+  EXPECT_EQ(read_gray8(dir_ / "large.jpg").width(), 4200);
 }
 
 TEST_F(BadInput, ZeroDimensions) {

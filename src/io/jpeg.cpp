@@ -2,7 +2,9 @@
 // value rather than by longjmp.
 #include <turbojpeg.h>
 
+#include <cstdint>
 #include <memory>
+#include <string>
 
 #include "io/codecs.hpp"
 #include "keystone/error.hpp"
@@ -49,6 +51,14 @@ AnyImage decode_jpeg(std::span<const std::uint8_t> bytes, const std::string& nam
     throw InputError(name + ": corrupt JPEG: " + tjGetErrorStr2(tj.get()));
   }
   check_dimensions(static_cast<std::uint64_t>(width), static_cast<std::uint64_t>(height), name);
+  // A few bytes can declare a huge image, and libjpeg allocates by the declared size
+  // before it reads the data (a progressive JPEG buffers every coefficient, 128 bytes
+  // per 8x8 block). Each block takes at least one bit of Huffman-coded data, so a JPEG
+  // with fewer bytes than blocks / 8 cannot hold its pixels: refused first.
+  const std::int64_t blocks = (std::int64_t{width} + 7) / 8 * ((std::int64_t{height} + 7) / 8);
+  require(static_cast<std::int64_t>(bytes.size()) * 8 >= blocks,
+          name + ": corrupt JPEG: too short for its declared " + std::to_string(width) + "x" + std::to_string(height) +
+              " pixels");
   auto decode = [&](auto image, int pixel_format) -> AnyImage {
     // A truncated stream is a warning to libjpeg (it pads with gray); we refuse it.
     const int flags = TJFLAG_ACCURATEDCT | TJFLAG_STOPONWARNING;

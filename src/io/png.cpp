@@ -2,7 +2,9 @@
 // longjmp-ing through C++ frames.
 #include <png.h>
 
+#include <cstdint>
 #include <cstring>
+#include <string>
 
 #include "io/codecs.hpp"
 #include "keystone/error.hpp"
@@ -63,6 +65,14 @@ AnyImage decode_png(std::span<const std::uint8_t> bytes, const std::string& name
     throw InputError(name + ": corrupt PNG: " + png.image.message);
   }
   check_dimensions(png.image.width, png.image.height, name);
+  // Deflate packs at most 1032 bytes into one (a 258-byte match in two bits), and each
+  // row holds a filter byte and at least one bit per pixel: a file shorter than that
+  // bound cannot hold the pixels it declares and is refused before they are allocated.
+  const std::uint64_t width = png.image.width, height = png.image.height;
+  const std::uint64_t least_raw_bytes = height * (1 + (width + 7) / 8);
+  require(bytes.size() * std::uint64_t{1032} >= least_raw_bytes,
+          name + ": corrupt PNG: too short for its declared " + std::to_string(width) + "x" + std::to_string(height) +
+              " pixels");
   const bool colour = (png.image.format & PNG_FORMAT_FLAG_COLOR) != 0;
   const bool wide = (png.image.format & PNG_FORMAT_FLAG_LINEAR) != 0;
   if (wide && !colour) return finish_read<Image<Gray16>>(png, PNG_FORMAT_LINEAR_Y, name);

@@ -185,6 +185,10 @@ Image<GrayF> decode_pfm(std::span<const std::uint8_t> bytes, const std::string& 
       std::memcpy(&bits, src + 4 * x, 4);
       if (swap) bits = __builtin_bswap32(bits);
       const float v = std::bit_cast<float>(bits);
+      // +inf is Middlebury's "unknown"; -inf has no meaning in a disparity map.
+      if (v == -kUnknown)
+        throw InputError(name + ": -infinity at pixel (" + std::to_string(x) + ", " + std::to_string(h - 1 - y) +
+                         "); a PFM disparity is finite, or +infinity (or NaN) where unknown");
       row[x] = std::isnan(v) ? kUnknown : v;
     }
   }

@@ -26,8 +26,10 @@ void LineParams::validate() const {
 namespace {
 
 // The per-row loops of stages 2 and 3 vectorise; on x86-64 they are also built
-// for AVX2 and picked at run time. Without FMA, so both round alike.
-#if defined(__GNUC__) && defined(__x86_64__)
+// for AVX2 and picked at run time. Without FMA, so both round alike. Not under
+// ThreadSanitizer: the clones' ifunc resolver runs while the program is being
+// relocated, before TSan's runtime is up, and crashes it.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
 #define KEYSTONE_ROW_LOOP __attribute__((target_clones("avx2", "default")))
 #else
 #define KEYSTONE_ROW_LOOP

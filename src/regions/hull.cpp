@@ -117,7 +117,8 @@ class CornerHull {
     beyond = left_[0];
     for (std::size_t i = 1; i < lines; ++i) {
       out[kept] = {left_[i], static_cast<std::int32_t>(i)};
-      kept += static_cast<std::size_t>((left_[i] < beyond) | (left_[i] < bound_[i]));
+      // Branch-free on purpose: bitwise or of the two tests as integers (clang warns on bools).
+      kept += static_cast<std::size_t>(int{left_[i] < beyond} | int{left_[i] < bound_[i]});
       beyond = std::min(beyond, left_[i]);
     }
     beyond = std::numeric_limits<int>::min();
@@ -125,7 +126,7 @@ class CornerHull {
     beyond = std::numeric_limits<int>::min();
     for (std::size_t i = lines; i-- > 0;) {
       out[kept] = {right_[i], static_cast<std::int32_t>(i)};
-      kept += static_cast<std::size_t>((right_[i] > beyond) | (right_[i] > bound_[i]));
+      kept += static_cast<std::size_t>(int{right_[i] > beyond} | int{right_[i] > bound_[i]});
       beyond = std::max(beyond, right_[i]);
     }
     points_.resize(kept);

@@ -99,6 +99,9 @@ StereoScene load_scene(const SceneRef& ref) {
   }
   require(s.disparity.width() == s.left.width() && s.disparity.height() == s.left.height(),
           ref.name + ": ground truth and image differ in size");
+  // The mask is read pixel by pixel below: one of another size would be read out of bounds.
+  require(!mask || (mask->width() == s.left.width() && mask->height() == s.left.height()),
+          ref.name + ": mask and image differ in size");
   s.evaluated = Image<Gray8>(s.left.width(), s.left.height());
   for (int y = 0; y < s.left.height(); ++y) {
     for (int x = 0; x < s.left.width(); ++x) {

@@ -8,7 +8,9 @@
 
 #include "keystone/error.hpp"
 #include "keystone/evaluate.hpp"
+#include "keystone/io.hpp"
 #include "keystone/regions.hpp"
+#include "test_support.hpp"
 
 namespace keystone {
 namespace {
@@ -25,6 +27,21 @@ const SceneRef& scene(const std::vector<SceneRef>& scenes, const std::string& na
     if (s.name == name) return s;
   }
   throw InputError("no scene " + name);
+}
+
+// Found by the bad-input matrix (tests/bad_input_test.cpp): a mask smaller than the
+// images was read out of bounds.
+TEST(Dataset, RefusesAMaskOfAnotherSize) {
+  const test_support::TempDir root;
+  const std::filesystem::path folder = root / "2014-quarter" / "Box";
+  std::filesystem::create_directories(folder);
+  write_png(folder / "im0.png", Image<Gray8>(16, 12, 90));
+  write_png(folder / "im1.png", Image<Gray8>(16, 12, 90));
+  write_pfm(folder / "disp0GT.pfm", Image<GrayF>(16, 12, 3.0f));
+  write_png(folder / "mask0nocc.png", Image<Gray8>(8, 12, 255));
+  const std::vector<SceneRef> scenes = find_middlebury_scenes(root.path(), {"2014-quarter"});
+  ASSERT_EQ(scenes.size(), 1u);
+  EXPECT_TRUE(test_support::throws_input_error([&] { load_scene(scenes[0]); }, "mask and image differ in size"));
 }
 
 TEST(Dataset, FindsEveryLayout) {
