@@ -8,6 +8,8 @@ set(KEYSTONE_FUZZ_TARGETS
   cascade_xml
   calibration
   annotations
+  camera_calibration
+  pose_text
 )
 
 # ctest runs every target briefly over its seeds: the smoke run of scripts/test.
