@@ -83,27 +83,27 @@ class LinesFile {
       file_ = nullptr;
       std::error_code ec;
       fs::resize_file(partial_, written_, ec);
-      throw InputError(partial_.string() + ": write failed (disk full?); kept the " + std::to_string(lines_) +
+      throw InputError(partial_.string() + ": write failed (disk full?) after " + std::to_string(lines_) +
                        " complete records");
     }
     written_ += line.size();
     ++lines_;
   }
 
-  // Deletes the file when it holds no record: a run that processed nothing leaves nothing.
+  // Gives the file its name, or deletes it when it holds no record: a run that
+  // processed nothing leaves nothing. After a failed write it holds the records
+  // written before.
   void finish() {
-    if (file_ == nullptr) return;
+    if (finished_) return;
+    finished_ = true;
+    const bool closed = file_ == nullptr || std::fclose(file_) == 0;
+    file_ = nullptr;
+    std::error_code ec;
     if (lines_ == 0) {
-      std::fclose(file_);
-      file_ = nullptr;
-      std::error_code ec;
       fs::remove(partial_, ec);
       return;
     }
-    const bool closed = std::fclose(file_) == 0;
-    file_ = nullptr;
     require(closed, partial_.string() + ": write failed on close");
-    std::error_code ec;
     fs::rename(partial_, path_, ec);
     require(!ec, path_.string() + ": cannot finish the file: " + ec.message());
   }
@@ -111,6 +111,7 @@ class LinesFile {
  private:
   fs::path path_, partial_;
   std::FILE* file_ = nullptr;
+  bool finished_ = false;
   std::uintmax_t written_ = 0;
   std::int64_t lines_ = 0;
 };
