@@ -52,8 +52,6 @@ std::vector<cv::Point2f> find_corners(const Image<Gray8>& image, cv::Size board)
   return corners;
 }
 
-std::string size_text(int width, int height) { return std::to_string(width) + "x" + std::to_string(height); }
-
 }  // namespace
 
 void add_calibrate_command(CLI::App& app) {

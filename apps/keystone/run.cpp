@@ -329,6 +329,7 @@ nlohmann::json run_live_loop(const LiveLoopOptions& a) {
     std::optional<HaarCascade> cascade;
     if (!a.faces.empty()) cascade = load_haar_cascade(a.faces);
     const std::optional<CameraCalibration> calibration = find_calibration(a.calib, a.source);
+    set_camera_threads(a.perception.threads);
     std::unique_ptr<FrameSource> source = open_frame_source(a.source, a.source_options);
 
     std::optional<LinesFile> records, poses;
@@ -344,7 +345,7 @@ nlohmann::json run_live_loop(const LiveLoopOptions& a) {
     const double cpu_start = cpu_seconds();
     Clock::time_point last_progress = start;
     std::int64_t frames = 0;
-    Image<Rgb8> rectified_left, rectified_right;
+    Photo rectified_left, rectified_right;
     std::string end_reason;
     // Resources once the loop is warm (buffers grown, tracks established), against
     // which the end of a long run is compared.
@@ -386,8 +387,8 @@ nlohmann::json run_live_loop(const LiveLoopOptions& a) {
       stage.lap_ms();
       const bool remap = rectifier && rectifier->remaps();
       if (remap) rectifier->rectify(frame->left, frame->right, rectified_left, rectified_right);
-      const ImageView<const Rgb8> left = remap ? rectified_left.view() : frame->left.view();
-      const ImageView<const Rgb8> right = remap ? rectified_right.view() : frame->right.view();
+      const Photo& left = remap ? rectified_left : frame->left;
+      const Photo& right = remap ? rectified_right : frame->right;
       const double rectify_ms = stage.lap_ms();
       const FramePerception seen = perception->process(left, right);
       stage.lap_ms();

@@ -5,7 +5,6 @@
 #include "commands.hpp"
 #include "keystone/calibration.hpp"
 #include "keystone/depth.hpp"
-#include "keystone/draw.hpp"
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
 #include "keystone/line_stereo.hpp"
@@ -21,10 +20,7 @@ constexpr double kDegree = std::numbers::pi / 180;
 // blue (near zero) to red (the top of the range).
 Image<Rgb8> draw_disparity_overlay(ImageView<const Gray8> left, const LineStereoResult& result, double max_disparity) {
   Image<Rgb8> canvas = to_rgb(left);
-  for (const LineMatch& m : result.matches) {
-    draw_line(canvas, m.left_top.x, m.left_top.y, m.left_bottom.x, m.left_bottom.y,
-              disparity_color(0.5 * (m.disparity_top + m.disparity_bottom), max_disparity));
-  }
+  draw_line_matches(canvas, result.matches, max_disparity);
   return canvas;
 }
 

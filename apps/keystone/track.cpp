@@ -19,12 +19,7 @@ std::vector<fs::path> sequence_frames(const std::string& sequence) {
   std::vector<fs::path> frames;
   std::error_code ec;
   if (fs::is_directory(sequence, ec)) {
-    for (const auto& e : fs::directory_iterator(sequence)) {
-      std::string ext = e.path().extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-      const bool image = ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".ppm" || ext == ".pgm" || ext == ".pnm";
-      if (image && e.is_regular_file()) frames.push_back(e.path());
-    }
+    frames = photo_files_in(sequence);
   } else {
     glob_t found{};
     const int status = ::glob(sequence.c_str(), 0, nullptr, &found);

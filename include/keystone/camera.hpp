@@ -19,6 +19,10 @@ namespace keystone {
 
 // ---- Rectification -----------------------------------------------------------------
 
+// The threads OpenCV's own loops here (remapping, colour conversion) may use, for the
+// whole process. The live loop passes its thread count, so that one means one core.
+void set_camera_threads(int threads);
+
 // Turns raw pairs of one size into rectified ones: the maps are built once (OpenCV
 // initUndistortRectifyMap, from the file's rectification or from stereoRectify with
 // zero disparity at infinity and only valid pixels kept) and applied to every frame
@@ -39,9 +43,9 @@ class StereoRectifier {
   const StereoCalibration& rectified() const { return rectified_; }
 
   // The rectified views of a raw pair of the size given at construction (when
-  // remaps()). Const: one rectifier serves several threads.
-  void rectify(ImageView<const Rgb8> left, ImageView<const Rgb8> right, Image<Rgb8>& rectified_left,
-               Image<Rgb8>& rectified_right) const;
+  // remaps()), in the pair's kind; the targets' buffers are reused when they fit.
+  // Const: one rectifier serves several threads.
+  void rectify(const Photo& left, const Photo& right, Photo& rectified_left, Photo& rectified_right) const;
 
  private:
   struct Maps;
@@ -52,8 +56,10 @@ class StereoRectifier {
 
 // ---- Frame sources -----------------------------------------------------------------
 
+// One pair as it was captured: both views of one size and one kind (gray cameras
+// give gray views, colour cameras and videos RGB).
 struct StereoFrame {
-  Image<Rgb8> left, right;
+  Photo left, right;
   // Seconds: the capture time for cameras, the recorded time for sequences and
   // videos (file timestamps, or frame number / frame rate), 0-based.
   double time_s = 0;

@@ -12,7 +12,10 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <type_traits>
+#include <utility>
+#include <variant>
 #include <vector>
 
 namespace keystone {
@@ -126,11 +129,46 @@ inline Gray8 luma(Rgb8 p) {
   return static_cast<Gray8>((77 * p.r + 150 * p.g + 29 * p.b + 128) >> 8);
 }
 
+// "WIDTHxHEIGHT", as messages name image sizes.
+std::string size_text(int width, int height);
+
 Image<Gray8> to_gray(ImageView<const Rgb8> rgb);
 Image<Rgb8> to_rgb(ImageView<const Gray8> gray);
 
 // Average-pools by an integer factor (>= 1); the last partial row/column is dropped.
 template <typename T>
 Image<T> downsample(ImageView<const T> image, int factor);
+
+// A photograph as its camera gave it: 8-bit gray or RGB. Gray cameras (KITTI's
+// image_00/01, EuRoC's cam0/1) stay gray through rectification and perception,
+// which spares expanding every frame to three channels and reducing it again.
+class Photo {
+ public:
+  using Pixels = std::variant<Image<Gray8>, Image<Rgb8>>;
+
+  Photo() = default;
+  explicit Photo(Image<Gray8> gray) : pixels_(std::move(gray)) {}
+  explicit Photo(Image<Rgb8> rgb) : pixels_(std::move(rgb)) {}
+
+  int width() const;
+  int height() const;
+  bool is_gray() const { return pixels_.index() == 0; }
+  // The pixels of either kind: std::visit them with a generic lambda.
+  const Pixels& pixels() const { return pixels_; }
+  Pixels& pixels() { return pixels_; }
+  // The image of the kind it is (std::bad_variant_access for the other kind).
+  const Image<Gray8>& gray() const { return std::get<Image<Gray8>>(pixels_); }
+  const Image<Rgb8>& rgb() const { return std::get<Image<Rgb8>>(pixels_); }
+  // A copy in the other kind where needed (gray expands to equal channels).
+  Image<Gray8> to_gray() const;
+  Image<Rgb8> to_rgb() const;
+
+ private:
+  Pixels pixels_;
+};
+
+// Makes a pair one kind: when one view is colour and the other gray, the gray one
+// is expanded to RGB (a pair of files may mix them).
+void match_kinds(Photo& left, Photo& right);
 
 }  // namespace keystone

@@ -33,7 +33,13 @@ using AnyImage = std::variant<Image<Gray8>, Image<Rgb8>, Image<Gray16>, Image<Gr
 AnyImage read_image(const std::filesystem::path& path);
 AnyImage decode_image(std::span<const std::uint8_t> bytes, const std::string& name);
 
-// Reads and converts: colour to luma, 16-bit to its high byte, float refused.
+// Reads a photograph in the kind the file holds: gray stays gray (16-bit gray to its
+// high byte), colour stays RGB; float (PFM) is refused.
+Photo read_photo(const std::filesystem::path& path);
+// The photographs in a folder (.png .jpg .jpeg .ppm .pgm .pnm, any case), sorted by
+// name: the frames of a sequence.
+std::vector<std::filesystem::path> photo_files_in(const std::filesystem::path& folder);
+// Reads and converts as read_photo, then colour to luma or gray to equal channels.
 Image<Rgb8> read_rgb8(const std::filesystem::path& path);
 Image<Gray8> read_gray8(const std::filesystem::path& path);
 

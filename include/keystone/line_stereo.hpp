@@ -144,4 +144,9 @@ VerticalOffset estimate_vertical_offset(ImageView<const Gray8> left, ImageView<c
 LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
                              const LineStereoParams& params = {});
 
+// Draws each match's left segment in its disparity's colour (draw.hpp's
+// disparity_color, blue at 0 to red at max_disparity): the overlays of `keystone
+// stereo --method lines` and of the live loop.
+void draw_line_matches(ImageView<Rgb8> canvas, const std::vector<LineMatch>& matches, double max_disparity);
+
 }  // namespace keystone

@@ -78,8 +78,11 @@ class Perception {
   Perception(const PerceptionParams& params, std::optional<HaarCascade> cascade,
              std::optional<StereoCalibration> calibration);
 
-  // One rectified pair of equal size.
+  // One rectified pair of equal size. Gray pairs give the same results as their
+  // expansion to RGB would, without the expansion.
   FramePerception process(ImageView<const Rgb8> left, ImageView<const Rgb8> right);
+  FramePerception process(ImageView<const Gray8> left, ImageView<const Gray8> right);
+  FramePerception process(const Photo& left, const Photo& right);  // views of one kind
 
   const std::optional<StereoCalibration>& calibration() const { return calibration_; }
 
@@ -89,6 +92,9 @@ class Perception {
   std::optional<StereoCalibration> calibration_;
   LineTracker tracker_;
   std::optional<StereoOdometry> odometry_;  // made at the first frame, for its size
+
+  template <typename Pixel>
+  FramePerception process_views(ImageView<const Pixel> left, ImageView<const Pixel> right);
 };
 
 // The frame's record, one line of `keystone run`'s frames.jsonl (without the
@@ -109,5 +115,6 @@ nlohmann::json perception_record(const FramePerception& frame, const std::option
 // line segments coloured by disparity from blue (0) to red (max_disparity) and the
 // face boxes in white.
 Image<Rgb8> draw_perception(ImageView<const Rgb8> left, const FramePerception& frame, double max_disparity);
+Image<Rgb8> draw_perception(const Photo& left, const FramePerception& frame, double max_disparity);
 
 }  // namespace keystone

@@ -92,14 +92,27 @@ TEST(Rectifier, RemovesATiltBetweenTheCameras) {
 
   const StereoRectifier rectifier(CameraCalibration{rig}, width, height, "rig");
   ASSERT_TRUE(rectifier.remaps());
-  Image<Rgb8> rectified_left, rectified_right;
-  rectifier.rectify(left, right, rectified_left, rectified_right);
-  const VerticalOffset after = estimate_vertical_offset(to_gray(rectified_left), to_gray(rectified_right), 12);
+  Photo rectified_left, rectified_right;
+  rectifier.rectify(Photo(left), Photo(right), rectified_left, rectified_right);
+  const VerticalOffset after = estimate_vertical_offset(rectified_left.to_gray(), rectified_right.to_gray(), 12);
   EXPECT_LT(std::abs(after.dy), 0.3);
   EXPECT_NEAR(rectifier.rectified().baseline_m, 0.1, 1e-9);
-  EXPECT_TRUE(throws_input_error([&] { rectifier.rectify(to_rgb(to_gray(left)), Image<Rgb8>(10, 10), rectified_left,
-                                                         rectified_right); },
+  EXPECT_TRUE(throws_input_error([&] { rectifier.rectify(Photo(left), Photo(Image<Rgb8>(10, 10)), rectified_left, rectified_right); },
                                  "rectify: a 10x10 view"));
+  EXPECT_TRUE(throws_input_error([&] { rectifier.rectify(Photo(left), Photo(to_gray(right)), rectified_left, rectified_right); },
+                                 "one view is gray"));
+
+  // Gray views are remapped in one channel, exactly as their three equal channels would be.
+  Photo gray_left, gray_right, expanded_left, expanded_right;
+  rectifier.rectify(Photo(to_gray(left)), Photo(to_gray(right)), gray_left, gray_right);
+  rectifier.rectify(Photo(to_rgb(to_gray(left))), Photo(to_rgb(to_gray(right))), expanded_left, expanded_right);
+  ASSERT_TRUE(gray_left.is_gray());
+  ASSERT_EQ(gray_left.width(), expanded_left.width());
+  ASSERT_EQ(gray_left.height(), expanded_left.height());
+  EXPECT_TRUE(std::equal(gray_left.gray().data(), gray_left.gray().data() + gray_left.gray().size(),
+                         expanded_left.to_gray().data()));
+  EXPECT_TRUE(std::equal(gray_right.gray().data(), gray_right.gray().data() + gray_right.gray().size(),
+                         expanded_right.to_gray().data()));
 }
 
 // The EuRoC pairs are raw (the lenses distort, the cameras differ by a small turn):
@@ -111,10 +124,11 @@ TEST(Rectifier, EurocPairLinesUpAfterRectification) {
   const std::optional<StereoFrame> frame = source->next();
   ASSERT_TRUE(frame.has_value());
   const StereoRectifier rectifier(read_camera_calibration({mav}), frame->left.width(), frame->left.height(), "euroc");
-  Image<Rgb8> left, right;
+  ASSERT_TRUE(frame->left.is_gray()) << "EuRoC's cameras are gray, and their frames stay so";
+  Photo left, right;
   rectifier.rectify(frame->left, frame->right, left, right);
-  const LineStereoResult raw = line_stereo(to_gray(frame->left), to_gray(frame->right));
-  const LineStereoResult rectified = line_stereo(to_gray(left), to_gray(right));
+  const LineStereoResult raw = line_stereo(frame->left.gray(), frame->right.gray());
+  const LineStereoResult rectified = line_stereo(left.gray(), right.gray());
   EXPECT_GT(std::abs(raw.offset.dy), 1.0);
   EXPECT_LT(std::abs(rectified.offset.dy), 0.3);
   EXPECT_GT(rectified.matches.size(), raw.matches.size() * 3 / 2);
@@ -139,8 +153,8 @@ TEST(FrameSource, ImagePairOnceOrLooped) {
   std::unique_ptr<FrameSource> once = open_frame_source({(dir / "l.png").string(), (dir / "r.png").string()});
   std::optional<StereoFrame> frame = once->next();
   ASSERT_TRUE(frame.has_value());
-  EXPECT_EQ(frame->left(3, 4).r, 40);
-  EXPECT_EQ(frame->right(3, 4).r, 80);
+  EXPECT_EQ(frame->left.rgb()(3, 4).r, 40);
+  EXPECT_EQ(frame->right.rgb()(3, 4).r, 80);
   EXPECT_FALSE(once->next().has_value());
 
   FrameSourceOptions looped;
@@ -166,8 +180,8 @@ TEST(FrameSource, SideBySideImageIsSplitInHalves) {
   std::optional<StereoFrame> frame = open_frame_source({(dir / "both.png").string()})->next();
   ASSERT_TRUE(frame.has_value());
   EXPECT_EQ(frame->left.width(), 32);
-  EXPECT_EQ(frame->left(31, 0).r, 10);
-  EXPECT_EQ(frame->right(0, 0).r, 200);
+  EXPECT_EQ(frame->left.rgb()(31, 0).r, 10);
+  EXPECT_EQ(frame->right.rgb()(0, 0).r, 200);
 
   write_png(dir / "odd.png", Image<Rgb8>(63, 24));
   std::unique_ptr<FrameSource> odd = open_frame_source({(dir / "odd.png").string()});
@@ -250,9 +264,9 @@ TEST(FrameSource, SideBySideVideoWrittenAndReadBack) {
   int frames = 0;
   while (std::optional<StereoFrame> frame = source->next()) {
     EXPECT_EQ(frame->left.width(), 32);
-    EXPECT_NEAR(frame->left(16, 24).r, 40, 8);
-    EXPECT_NEAR(frame->right(16, 24).r, 200, 8);
-    EXPECT_NEAR(frame->right(16, 24).b, frames * 40, 8);
+    EXPECT_NEAR(frame->left.rgb()(16, 24).r, 40, 8);
+    EXPECT_NEAR(frame->right.rgb()(16, 24).r, 200, 8);
+    EXPECT_NEAR(frame->right.rgb()(16, 24).b, frames * 40, 8);
     ++frames;
   }
   EXPECT_EQ(frames, 5);

@@ -18,4 +18,13 @@ inline cv::Mat opencv_view(ImageView<Rgb8> view) {
   return cv::Mat(view.height(), view.width(), CV_8UC3, view.data(), static_cast<std::size_t>(view.stride()) * sizeof(Rgb8));
 }
 
+inline cv::Mat opencv_view(ImageView<const Gray8> view) {
+  return cv::Mat(view.height(), view.width(), CV_8UC1, const_cast<Gray8*>(view.data()),
+                 static_cast<std::size_t>(view.stride()));
+}
+
+inline cv::Mat opencv_view(ImageView<Gray8> view) {
+  return cv::Mat(view.height(), view.width(), CV_8UC1, view.data(), static_cast<std::size_t>(view.stride()));
+}
+
 }  // namespace keystone

@@ -12,8 +12,6 @@ namespace keystone {
 
 namespace {
 
-std::string size_text(int width, int height) { return std::to_string(width) + "x" + std::to_string(height); }
-
 // Pixel centres sit at integers, so resizing by s maps a coordinate c to (c + 0.5) s - 0.5.
 double scaled_centre(double c, double s) { return (c + 0.5) * s - 0.5; }
 
@@ -83,25 +81,36 @@ StereoRectifier::StereoRectifier(const CameraCalibration& calibration, int width
   cv::initUndistortRectifyMap(k2, d2, r2, p2, size, CV_16SC2, maps_->right_xy, maps_->right_fraction);
 }
 
+void set_camera_threads(int threads) { cv::setNumThreads(threads); }
+
 StereoRectifier::~StereoRectifier() = default;
 StereoRectifier::StereoRectifier(StereoRectifier&&) noexcept = default;
 StereoRectifier& StereoRectifier::operator=(StereoRectifier&&) noexcept = default;
 
 bool StereoRectifier::remaps() const { return maps_ != nullptr; }
 
-void StereoRectifier::rectify(ImageView<const Rgb8> left, ImageView<const Rgb8> right, Image<Rgb8>& rectified_left,
-                              Image<Rgb8>& rectified_right) const {
+void StereoRectifier::rectify(const Photo& left, const Photo& right, Photo& rectified_left,
+                              Photo& rectified_right) const {
   require(maps_ != nullptr, "rectify: the calibration describes rectified images already");
-  for (const ImageView<const Rgb8>* view : {&left, &right}) {
+  require(left.is_gray() == right.is_gray(), "rectify: one view is gray, the other colour");
+  for (const Photo* view : {&left, &right}) {
     require(view->width() == width_ && view->height() == height_,
             "rectify: a " + size_text(view->width(), view->height()) + " view, the maps are for " +
                 size_text(width_, height_));
   }
-  const auto remap = [](ImageView<const Rgb8> source, Image<Rgb8>& target, const cv::Mat& xy, const cv::Mat& fraction) {
-    if (target.width() != source.width() || target.height() != source.height())
-      target = Image<Rgb8>(source.width(), source.height());
-    cv::Mat out = opencv_view(target.view());
-    cv::remap(opencv_view(source), out, xy, fraction, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  const auto remap = [](const Photo& source, Photo& target, const cv::Mat& xy, const cv::Mat& fraction) {
+    std::visit(
+        [&](const auto& image) {
+          using Pixels = std::decay_t<decltype(image)>;
+          auto* buffer = std::get_if<Pixels>(&target.pixels());
+          if (buffer == nullptr || buffer->width() != image.width() || buffer->height() != image.height()) {
+            target = Photo(Pixels(image.width(), image.height()));
+            buffer = std::get_if<Pixels>(&target.pixels());
+          }
+          cv::Mat out = opencv_view(buffer->view());
+          cv::remap(opencv_view(image.view()), out, xy, fraction, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+        },
+        source.pixels());
   };
   remap(left, rectified_left, maps_->left_xy, maps_->left_fraction);
   remap(right, rectified_right, maps_->right_xy, maps_->right_fraction);

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <fstream>
-#include <set>
 #include <sstream>
 #include <thread>
 
@@ -21,14 +20,18 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-std::string size_text(int width, int height) { return std::to_string(width) + "x" + std::to_string(height); }
-
 // The two halves of a side-by-side view: left half, right half.
-std::pair<Image<Rgb8>, Image<Rgb8>> split_side_by_side(ImageView<const Rgb8> both, const std::string& name) {
+std::pair<Photo, Photo> split_side_by_side(const Photo& both, const std::string& name) {
   require(both.width() % 2 == 0 && both.width() >= 2,
           name + ": a side-by-side view needs an even width, this one is " + std::to_string(both.width()) + " px");
   const int half = both.width() / 2;
-  return {Image<Rgb8>(both.sub({0, 0, half, both.height()})), Image<Rgb8>(both.sub({half, 0, half, both.height()}))};
+  return std::visit(
+      [&](const auto& image) -> std::pair<Photo, Photo> {
+        using Half = std::decay_t<decltype(image)>;
+        return {Photo(Half(image.view().sub({0, 0, half, image.height()}))),
+                Photo(Half(image.view().sub({half, 0, half, image.height()})))};
+      },
+      both.pixels());
 }
 
 // Pairs whose views differ in size, or differ from the first pair's, cannot be
@@ -97,11 +100,12 @@ class FileSource final : public FrameSource {
     frame.time_s = pair.time_s + pass_offset_s_;
     if (pair.right.empty()) {
       frame.name = pair.left.string();
-      std::tie(frame.left, frame.right) = split_side_by_side(read_rgb8(pair.left), frame.name);
+      std::tie(frame.left, frame.right) = split_side_by_side(read_photo(pair.left), frame.name);
     } else {
       frame.name = pair.left.string() + " " + pair.right.string();
-      frame.left = read_rgb8(pair.left);
-      frame.right = read_rgb8(pair.right);
+      frame.left = read_photo(pair.left);
+      frame.right = read_photo(pair.right);
+      match_kinds(frame.left, frame.right);
     }
     return frame;
   }
@@ -116,26 +120,10 @@ class FileSource final : public FrameSource {
   std::string end_reason_;
 };
 
-bool is_image_name(const fs::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  static const std::set<std::string> kImageExtensions = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".pnm", ".pfm"};
-  return kImageExtensions.contains(ext);
-}
-
-std::vector<fs::path> images_in(const fs::path& folder) {
-  std::vector<fs::path> files;
-  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
-    if (entry.is_regular_file() && is_image_name(entry.path())) files.push_back(entry.path());
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
 // The images of two folders with the same file name, in name order.
 std::vector<std::pair<fs::path, fs::path>> same_names(const fs::path& left, const fs::path& right) {
   std::vector<std::pair<fs::path, fs::path>> pairs;
-  for (const fs::path& l : images_in(left)) {
+  for (const fs::path& l : photo_files_in(left)) {
     if (fs::exists(right / l.filename())) pairs.emplace_back(l, right / l.filename());
   }
   return pairs;
@@ -199,8 +187,8 @@ std::unique_ptr<FrameSource> euroc_source(const fs::path& mav, const FrameSource
 
 std::unique_ptr<FrameSource> folder_pair_source(const fs::path& left, const fs::path& right,
                                                 const FrameSourceOptions& options) {
-  const std::vector<fs::path> lefts = images_in(left), rights = images_in(right);
-  require(!lefts.empty(), left.string() + ": no image files (.png .jpg .ppm .pgm .pfm) in this folder");
+  const std::vector<fs::path> lefts = photo_files_in(left), rights = photo_files_in(right);
+  require(!lefts.empty(), left.string() + ": no image files (.png .jpg .jpeg .ppm .pgm .pnm) in this folder");
   require(lefts.size() == rights.size(), left.string() + " and " + right.string() + ": " +
                                              std::to_string(lefts.size()) + " and " + std::to_string(rights.size()) +
                                              " images; the two folders must pair up in name order");
@@ -325,10 +313,10 @@ class CaptureSource final : public FrameSource {
     StereoFrame frame;
     frame.name = kind_ == Kind::video ? "frame " + std::to_string(index_) : "camera";
     if (views.size() == 1) {
-      std::tie(frame.left, frame.right) = split_side_by_side(from_opencv(views[0]), paths_[0]);
+      std::tie(frame.left, frame.right) = split_side_by_side(Photo(from_opencv(views[0])), paths_[0]);
     } else {
-      frame.left = from_opencv(views[0]);
-      frame.right = from_opencv(views[1]);
+      frame.left = Photo(from_opencv(views[0]));
+      frame.right = Photo(from_opencv(views[1]));
     }
     const std::string problem = size_problem(frame, width_, height_);
     require(problem.empty(), description() + ": " + problem);

@@ -1,8 +1,14 @@
 #include "keystone/image.hpp"
 
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
 #include "keystone/error.hpp"
 
 namespace keystone {
+
+std::string size_text(int width, int height) { return std::to_string(width) + "x" + std::to_string(height); }
 
 Image<Gray8> to_gray(ImageView<const Rgb8> rgb) {
   Image<Gray8> gray(rgb.width(), rgb.height());
@@ -26,26 +32,27 @@ Image<Rgb8> to_rgb(ImageView<const Gray8> gray) {
 
 namespace {
 
-// Channel access that lets one pooling loop serve gray and RGB pixels.
+// The channels of a pixel type as an array of scalars, so that one pooling loop
+// serves gray and RGB pixels.
 template <typename T>
-constexpr int channels() {
-  return std::is_same_v<T, Rgb8> ? 3 : 1;
-}
+struct Channels {
+  using Scalar = T;
+  static constexpr int count = 1;
+};
+template <>
+struct Channels<Rgb8> {
+  using Scalar = std::uint8_t;
+  static constexpr int count = 3;
+};
+
+// Integer pixels are summed exactly in 64 bits and rounded half up; float pixels in double.
 template <typename T>
-double channel(const T& p, int c) {
-  if constexpr (std::is_same_v<T, Rgb8>) return c == 0 ? p.r : c == 1 ? p.g : p.b;
-  else return static_cast<double>(p);
-}
-template <typename T>
-void set_channel(T& p, int c, double v) {
-  if constexpr (std::is_same_v<T, Rgb8>) {
-    auto q = static_cast<std::uint8_t>(v + 0.5);
-    (c == 0 ? p.r : c == 1 ? p.g : p.b) = q;
-  } else if constexpr (std::is_floating_point_v<T>) {
-    p = static_cast<T>(v);
-  } else {
-    p = static_cast<T>(v + 0.5);
-  }
+using PoolSum = std::conditional_t<std::is_floating_point_v<T>, double, std::int64_t>;
+
+template <typename Scalar, typename Sum>
+Scalar pooled(Sum sum, Sum cells) {
+  if constexpr (std::is_floating_point_v<Scalar>) return static_cast<Scalar>(sum / cells);
+  else return static_cast<Scalar>((sum + cells / 2) / cells);
 }
 
 }  // namespace
@@ -53,19 +60,26 @@ void set_channel(T& p, int c, double v) {
 template <typename T>
 Image<T> downsample(ImageView<const T> image, int factor) {
   require(factor >= 1, "downsample: factor must be at least 1");
+  using C = Channels<T>;
+  using Scalar = typename C::Scalar;
+  using Sum = PoolSum<Scalar>;
   Image<T> out(image.width() / factor, image.height() / factor);
-  const double inv = 1.0 / (factor * factor);
+  const auto values_per_row = static_cast<std::size_t>(out.width()) * C::count;
+  std::vector<Sum> sums(values_per_row);
+  const Sum cells = Sum(factor) * factor;
   for (int y = 0; y < out.height(); ++y) {
-    for (int x = 0; x < out.width(); ++x) {
-      for (int c = 0; c < channels<T>(); ++c) {
-        double sum = 0;
-        for (int dy = 0; dy < factor; ++dy) {
-          const T* src = image.row(y * factor + dy) + x * factor;
-          for (int dx = 0; dx < factor; ++dx) sum += channel(src[dx], c);
+    std::fill(sums.begin(), sums.end(), Sum{0});
+    for (int dy = 0; dy < factor; ++dy) {
+      const auto* src = reinterpret_cast<const Scalar*>(image.row(y * factor + dy));
+      for (std::size_t i = 0; i < values_per_row; i += C::count) {
+        for (int dx = 0; dx < factor; ++dx) {
+          for (int c = 0; c < C::count; ++c) sums[i + c] += src[c];
+          src += C::count;
         }
-        set_channel(out(x, y), c, sum * inv);
       }
     }
+    auto* dst = reinterpret_cast<Scalar*>(out.row(y));
+    for (std::size_t i = 0; i < values_per_row; ++i) dst[i] = pooled<Scalar>(sums[i], cells);
   }
   return out;
 }
@@ -74,5 +88,27 @@ template Image<Gray8> downsample(ImageView<const Gray8>, int);
 template Image<Rgb8> downsample(ImageView<const Rgb8>, int);
 template Image<Gray16> downsample(ImageView<const Gray16>, int);
 template Image<GrayF> downsample(ImageView<const GrayF>, int);
+
+int Photo::width() const {
+  return std::visit([](const auto& image) { return image.width(); }, pixels_);
+}
+
+int Photo::height() const {
+  return std::visit([](const auto& image) { return image.height(); }, pixels_);
+}
+
+Image<Gray8> Photo::to_gray() const {
+  return is_gray() ? gray() : keystone::to_gray(rgb());
+}
+
+Image<Rgb8> Photo::to_rgb() const {
+  return is_gray() ? keystone::to_rgb(gray()) : rgb();
+}
+
+void match_kinds(Photo& left, Photo& right) {
+  if (left.is_gray() == right.is_gray()) return;
+  Photo& gray = left.is_gray() ? left : right;
+  gray = Photo(gray.to_rgb());
+}
 
 }  // namespace keystone

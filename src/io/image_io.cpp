@@ -1,5 +1,9 @@
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
+#include <set>
+#include <string>
 
 #include "io/codecs.hpp"
 #include "keystone/error.hpp"
@@ -31,31 +35,38 @@ AnyImage decode_image(std::span<const std::uint8_t> bytes, const std::string& na
 
 AnyImage read_image(const fs::path& path) { return decode_image(read_file(path), path.string()); }
 
-Image<Rgb8> read_rgb8(const fs::path& path) {
+Photo read_photo(const fs::path& path) {
   AnyImage any = read_image(path);
-  if (auto* rgb = std::get_if<Image<Rgb8>>(&any)) return std::move(*rgb);
-  if (auto* gray = std::get_if<Image<Gray8>>(&any)) return to_rgb(gray->view());
+  if (auto* gray = std::get_if<Image<Gray8>>(&any)) return Photo(std::move(*gray));
+  if (auto* rgb = std::get_if<Image<Rgb8>>(&any)) return Photo(std::move(*rgb));
   if (auto* wide = std::get_if<Image<Gray16>>(&any)) {
-    Image<Rgb8> out(wide->width(), wide->height());
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      const auto v = static_cast<std::uint8_t>(wide->data()[i] >> 8);
-      out.data()[i] = {v, v, v};
-    }
-    return out;
+    Image<Gray8> high(wide->width(), wide->height());
+    for (std::size_t i = 0; i < high.size(); ++i) high.data()[i] = static_cast<std::uint8_t>(wide->data()[i] >> 8);
+    return Photo(std::move(high));
   }
   throw InputError(path.string() + ": a float image (PFM) cannot be used as a photograph");
 }
 
-Image<Gray8> read_gray8(const fs::path& path) {
-  AnyImage any = read_image(path);
-  if (auto* gray = std::get_if<Image<Gray8>>(&any)) return std::move(*gray);
-  if (auto* rgb = std::get_if<Image<Rgb8>>(&any)) return to_gray(rgb->view());
-  if (auto* wide = std::get_if<Image<Gray16>>(&any)) {
-    Image<Gray8> out(wide->width(), wide->height());
-    for (std::size_t i = 0; i < out.size(); ++i) out.data()[i] = static_cast<std::uint8_t>(wide->data()[i] >> 8);
-    return out;
+std::vector<fs::path> photo_files_in(const fs::path& folder) {
+  static const std::set<std::string> kPhotoExtensions = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".pnm"};
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
+    std::string ext = entry.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (entry.is_regular_file() && kPhotoExtensions.contains(ext)) files.push_back(entry.path());
   }
-  throw InputError(path.string() + ": a float image (PFM) cannot be used as a photograph");
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+Image<Rgb8> read_rgb8(const fs::path& path) {
+  Photo photo = read_photo(path);
+  return photo.is_gray() ? photo.to_rgb() : std::move(std::get<Image<Rgb8>>(photo.pixels()));
+}
+
+Image<Gray8> read_gray8(const fs::path& path) {
+  Photo photo = read_photo(path);
+  return photo.is_gray() ? std::move(std::get<Image<Gray8>>(photo.pixels())) : photo.to_gray();
 }
 
 namespace {

@@ -4,6 +4,7 @@
 #include <limits>
 #include <vector>
 
+#include "keystone/draw.hpp"
 #include "keystone/error.hpp"
 #include "keystone/integral.hpp"
 #include "keystone/line_stereo.hpp"
@@ -547,6 +548,13 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
   result.timing.map = stage.lap_ms();
   result.timing.total = total.lap_ms();
   return result;
+}
+
+void draw_line_matches(ImageView<Rgb8> canvas, const std::vector<LineMatch>& matches, double max_disparity) {
+  for (const LineMatch& m : matches) {
+    draw_line(canvas, m.left_top.x, m.left_top.y, m.left_bottom.x, m.left_bottom.y,
+              disparity_color(0.5 * (m.disparity_top + m.disparity_bottom), max_disparity));
+  }
 }
 
 }  // namespace keystone

@@ -99,28 +99,60 @@ Perception::Perception(const PerceptionParams& params, std::optional<HaarCascade
   require(!params_.odometry || calibration_, "odometry: needs a calibration (--calib)");
 }
 
+namespace {
+
+// The colour view the regions see, pooled by scale. Gray views are expanded after
+// pooling, where it costs least.
+Image<Rgb8> region_view(ImageView<const Rgb8> view, int scale) {
+  return scale == 1 ? Image<Rgb8>(view) : downsample(view, scale);
+}
+Image<Rgb8> region_view(ImageView<const Gray8> view, int scale) {
+  return scale == 1 ? to_rgb(view) : to_rgb(downsample(view, scale));
+}
+
+}  // namespace
+
 FramePerception Perception::process(ImageView<const Rgb8> left, ImageView<const Rgb8> right) {
+  return process_views(left, right);
+}
+
+FramePerception Perception::process(ImageView<const Gray8> left, ImageView<const Gray8> right) {
+  return process_views(left, right);
+}
+
+FramePerception Perception::process(const Photo& left, const Photo& right) {
+  require(left.is_gray() == right.is_gray(), "one view is gray, the other colour");
+  if (left.is_gray()) return process_views(left.gray().view(), right.gray().view());
+  return process_views(left.rgb().view(), right.rgb().view());
+}
+
+template <typename Pixel>
+FramePerception Perception::process_views(ImageView<const Pixel> left, ImageView<const Pixel> right) {
   require(left.width() == right.width() && left.height() == right.height(),
           "the left and right views differ in size");
   FramePerception out;
   out.width = left.width();
   out.height = left.height();
   Stopwatch total, stage;
-  const bool need_gray = params_.lines || detector_;
-  Image<Gray8> gray_left, gray_right;
-  if (need_gray) {
-    gray_left = to_gray(left);
-    gray_right = to_gray(right);
+  // Lines and faces see gray views: gray frames as they are, colour ones reduced to luma.
+  ImageView<const Gray8> gray_left, gray_right;
+  Image<Gray8> luma_left, luma_right;
+  if constexpr (std::is_same_v<Pixel, Gray8>) {
+    gray_left = left;
+    gray_right = right;
+  } else if (params_.lines || detector_) {
+    luma_left = to_gray(left);
+    luma_right = to_gray(right);
+    gray_left = luma_left;
+    gray_right = luma_right;
   }
   out.timing.gray = stage.lap_ms();
 
   // The regions need only the colour views: with two threads they run beside the rest.
   const auto regions = [&] {
     Stopwatch watch;
-    RegionStereoResult result = params_.region_scale == 1
-                                    ? region_stereo(left, right, params_.region)
-                                    : region_stereo(downsample(left, params_.region_scale),
-                                                    downsample(right, params_.region_scale), params_.region);
+    RegionStereoResult result = region_stereo(region_view(left, params_.region_scale),
+                                              region_view(right, params_.region_scale), params_.region);
     out.timing.regions = watch.lap_ms();
     return result;
   };
@@ -189,8 +221,9 @@ nlohmann::json perception_record(const FramePerception& frame, const std::option
   return record;
 }
 
-Image<Rgb8> draw_perception(ImageView<const Rgb8> left, const FramePerception& frame, double max_disparity) {
-  Image<Rgb8> canvas(left);
+namespace {
+
+void draw_perception_on(Image<Rgb8>& canvas, const FramePerception& frame, double max_disparity) {
   if (frame.regions) {
     const RegionStereoResult& regions = *frame.regions;
     const Segmentation& segmentation = regions.left[static_cast<std::size_t>(regions.best_segmentation)];
@@ -204,15 +237,23 @@ Image<Rgb8> draw_perception(ImageView<const Rgb8> left, const FramePerception& f
       draw_polygon(canvas, xy, label_color(m.left));
     }
   }
-  if (frame.lines) {
-    for (const LineMatch& m : frame.lines->matches) {
-      draw_line(canvas, m.left_top.x, m.left_top.y, m.left_bottom.x, m.left_bottom.y,
-                disparity_color(0.5 * (m.disparity_top + m.disparity_bottom), max_disparity));
-    }
-  }
+  if (frame.lines) draw_line_matches(canvas, frame.lines->matches, max_disparity);
   if (frame.faces) {
     for (const FaceDistance& f : *frame.faces) draw_rect(canvas, f.box, Rgb8{255, 255, 255});
   }
+}
+
+}  // namespace
+
+Image<Rgb8> draw_perception(ImageView<const Rgb8> left, const FramePerception& frame, double max_disparity) {
+  Image<Rgb8> canvas(left);
+  draw_perception_on(canvas, frame, max_disparity);
+  return canvas;
+}
+
+Image<Rgb8> draw_perception(const Photo& left, const FramePerception& frame, double max_disparity) {
+  Image<Rgb8> canvas = left.to_rgb();
+  draw_perception_on(canvas, frame, max_disparity);
   return canvas;
 }
 

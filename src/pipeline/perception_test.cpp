@@ -11,6 +11,7 @@ namespace {
 
 using test::render;
 using test::standard_shapes;
+using test_support::throws_input_error;
 
 StereoCalibration scene_calibration() {
   StereoCalibration c;
@@ -85,6 +86,27 @@ TEST(Perception, TwoThreadsFindWhatOneFinds) {
   EXPECT_EQ(record(1), record(2));
 }
 
+// Gray frames skip the expansion to RGB and back, not any of the results.
+TEST(Perception, GrayFramesFindWhatTheirColourExpansionFinds) {
+  const Image<Gray8> left = to_gray(doubled(render(standard_shapes(), false)));
+  const Image<Gray8> right = to_gray(doubled(render(standard_shapes(), true)));
+  PerceptionParams params;
+  params.regions = params.lines = true;
+  const auto record = [&](const Photo& l, const Photo& r) {
+    Perception perception(params, std::nullopt, scene_calibration());
+    perception.process(l, r);
+    nlohmann::json result = perception_record(perception.process(l, r), perception.calibration());
+    result.erase("timing_ms");
+    return result;
+  };
+  const nlohmann::json gray = record(Photo(left), Photo(right));
+  EXPECT_FALSE(gray["regions"]["matches"].empty());
+  EXPECT_FALSE(gray["lines"]["matches"].empty());
+  EXPECT_EQ(gray, record(Photo(to_rgb(left)), Photo(to_rgb(right))));
+  Perception perception(params, std::nullopt, scene_calibration());
+  EXPECT_TRUE(throws_input_error([&] { perception.process(Photo(left), Photo(to_rgb(right))); }, "one view is gray"));
+}
+
 // Odometry rides on the line perception: a still scene gives a still camera.
 TEST(Perception, OdometryFromTheLineTracks) {
   const Image<Rgb8> left = doubled(render(standard_shapes(), false)), right = doubled(render(standard_shapes(), true));
@@ -100,25 +122,25 @@ TEST(Perception, OdometryFromTheLineTracks) {
   EXPECT_EQ(record["odometry"]["pose"].size(), 12u);
   EXPECT_TRUE(record["timing_ms"].contains("odometry"));
 
-  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); },
+  EXPECT_TRUE(throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); },
                                                "odometry: needs a calibration"));
   params.lines = false;
-  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, scene_calibration()); },
+  EXPECT_TRUE(throws_input_error([&] { Perception(params, std::nullopt, scene_calibration()); },
                                                "odometry: needs the line perception"));
 }
 
 TEST(Perception, RefusesBadParametersAndViewsOfDifferentSizes) {
   PerceptionParams params;
   params.region_scale = 0;
-  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); },
+  EXPECT_TRUE(throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); },
                                                "region scale"));
   params.region_scale = 2;
   params.threads = 3;
-  EXPECT_TRUE(test_support::throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); }, "threads"));
+  EXPECT_TRUE(throws_input_error([&] { Perception(params, std::nullopt, std::nullopt); }, "threads"));
   params.threads = 1;
   params.lines = true;
   Perception perception(params, std::nullopt, std::nullopt);
-  EXPECT_TRUE(test_support::throws_input_error(
+  EXPECT_TRUE(throws_input_error(
       [&] { perception.process(Image<Rgb8>(40, 30), Image<Rgb8>(41, 30)); }, "differ in size"));
 }
 
