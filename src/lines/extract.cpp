@@ -371,9 +371,14 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         std::uint8_t& cell = centre[kDy[k] * w + kDx[k]];
         const Pixel q{x, y, map.number(x, y, cell)};
         const RidgeDirection e = directions[static_cast<std::size_t>(q.index)];
-        if (e.ux * sum.x + e.uy * sum.y < limit) continue;
-        cell = 0;
-        work[--top] = q;
+        // Whether a neighbour joins is as unpredictable as texture: it is written
+        // below the stack either way and kept by moving the top, without a branch.
+        // The slot is free: a free neighbour means some thinned pixel is in
+        // neither the region nor the stack.
+        const bool joins = !(e.ux * sum.x + e.uy * sum.y < limit);
+        work[top - 1] = q;
+        top -= static_cast<std::size_t>(joins);
+        cell = static_cast<std::uint8_t>(cell & -static_cast<unsigned>(!joins));
       }
     }
     return std::span<const Pixel>(work.get(), region_size);
