@@ -16,11 +16,27 @@
 #include <typeinfo>
 #include <vector>
 
+#include "keystone/calibration.hpp"
 #include "keystone/error.hpp"
 
 namespace keystone::test_support {
 
 namespace fs = std::filesystem;
+
+// The calibration of an ideal rectified pair: square pixels of focal length focal_px,
+// the left principal point (cx, cy), the right one level with it (doffs 0); width
+// and height 0 leave the image size unstated.
+inline StereoCalibration ideal_calibration(double focal_px, double cx, double cy, double baseline_m, int width = 0,
+                                           int height = 0) {
+  StereoCalibration c;
+  c.fx = c.fy = focal_px;
+  c.cx = cx;
+  c.cy = cy;
+  c.baseline_m = baseline_m;
+  c.width = width;
+  c.height = height;
+  return c;
+}
 
 // A fresh, empty folder for one test, removed again when the test ends. The name
 // holds the test's name, the process id and a random number, so tests running in

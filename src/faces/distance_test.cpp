@@ -122,11 +122,7 @@ std::vector<FaceDistance> two_faces(double near_m, double far_m) {
   return faces;
 }
 
-StereoCalibration approach_camera() {
-  StereoCalibration c;
-  c.fx = c.fy = 500, c.cx = 319.5, c.cy = 239.5, c.baseline_m = 0.1;
-  return c;
-}
+StereoCalibration approach_camera() { return test_support::ideal_calibration(500, 319.5, 239.5, 0.1); }
 
 TEST(Approach, FollowsTheNearestFaceProportionallyWithinLimits) {
   ApproachParams p;

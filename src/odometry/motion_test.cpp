@@ -9,18 +9,12 @@
 
 #include "keystone/error.hpp"
 #include "keystone/odometry.hpp"
+#include "test_support.hpp"
 
 namespace keystone {
 namespace {
 
-StereoCalibration kitti_like() {
-  StereoCalibration c;
-  c.fx = c.fy = 721.5;
-  c.cx = 609.6;
-  c.cy = 172.9;
-  c.baseline_m = 0.537;
-  return c;
-}
+StereoCalibration kitti_like() { return test_support::ideal_calibration(721.5, 609.6, 172.9, 0.537); }
 
 Point2 project(const Eigen::Vector3d& p, bool right_view, const StereoCalibration& c) {
   const double x = right_view ? p.x() - c.baseline_m : p.x();

@@ -5,18 +5,12 @@
 
 #include "keystone/error.hpp"
 #include "keystone/odometry.hpp"
+#include "test_support.hpp"
 
 namespace keystone {
 namespace {
 
-StereoCalibration camera() {
-  StereoCalibration c;
-  c.fx = c.fy = 200;
-  c.cx = 80;
-  c.cy = 60;
-  c.baseline_m = 0.5;
-  return c;
-}
+StereoCalibration camera() { return test_support::ideal_calibration(200, 80, 60, 0.5); }
 
 // A 160 x 120 view of a wall 10.1 m ahead: every pixel above the horizon sees it at
 // the same depth; below, a flat road 1.65 m down.

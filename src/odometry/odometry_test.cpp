@@ -15,14 +15,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-StereoCalibration calibration() {
-  StereoCalibration c;
-  c.fx = c.fy = 700;
-  c.cx = 80;
-  c.cy = 60;
-  c.baseline_m = 0.5;
-  return c;
-}
+StereoCalibration calibration() { return test_support::ideal_calibration(700, 80, 60, 0.5); }
 
 TEST(StereoOdometry, FramesWithoutFeaturesAreBridgedAtConstantVelocity) {
   StereoOdometry odometry(calibration());

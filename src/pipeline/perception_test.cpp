@@ -13,16 +13,7 @@ using test::render;
 using test::standard_shapes;
 using test_support::throws_input_error;
 
-StereoCalibration scene_calibration() {
-  StereoCalibration c;
-  c.fx = c.fy = 200;
-  c.cx = 79.5;
-  c.cy = 59.5;
-  c.baseline_m = 0.1;
-  c.width = 160;
-  c.height = 120;
-  return c;
-}
+StereoCalibration scene_calibration() { return test_support::ideal_calibration(200, 79.5, 59.5, 0.1, 160, 120); }
 
 // The scene's shapes at twice the size, so that the regions, pooled by 2, see the
 // shapes of the other tests.

@@ -18,11 +18,7 @@ constexpr float kUnknown = std::numeric_limits<float>::infinity();
 // f = 500 px, baseline 0.1 m, principal point (2, 1), right principal point 0.5 px
 // further right: d = 49.5 px is 1 m away.
 StereoCalibration calibration() {
-  StereoCalibration c;
-  c.fx = c.fy = 500;
-  c.cx = 2;
-  c.cy = 1;
-  c.baseline_m = 0.1;
+  StereoCalibration c = test_support::ideal_calibration(500, 2, 1, 0.1);
   c.doffs = 0.5;
   return c;
 }
