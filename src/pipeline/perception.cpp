@@ -101,13 +101,18 @@ Perception::Perception(const PerceptionParams& params, std::optional<HaarCascade
 
 namespace {
 
-// The colour view the regions see, pooled by scale. Gray views are expanded after
-// pooling, where it costs least.
-Image<Rgb8> region_view(ImageView<const Rgb8> view, int scale) {
-  return scale == 1 ? Image<Rgb8>(view) : downsample(view, scale);
+// The region stereo of a pair pooled by scale (colour frames at scale 1 as they are).
+RegionStereoResult pooled_region_stereo(ImageView<const Rgb8> left, ImageView<const Rgb8> right, int scale,
+                                        const RegionStereoParams& params) {
+  if (scale == 1) return region_stereo(left, right, params);
+  return region_stereo(downsample(left, scale), downsample(right, scale), params);
 }
-Image<Rgb8> region_view(ImageView<const Gray8> view, int scale) {
-  return scale == 1 ? to_rgb(view) : to_rgb(downsample(view, scale));
+
+// Gray frames are expanded to RGB after pooling, where it costs least.
+RegionStereoResult pooled_region_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right, int scale,
+                                        const RegionStereoParams& params) {
+  if (scale == 1) return region_stereo(to_rgb(left), to_rgb(right), params);
+  return region_stereo(to_rgb(downsample(left, scale)), to_rgb(downsample(right, scale)), params);
 }
 
 }  // namespace
@@ -151,8 +156,7 @@ FramePerception Perception::process_views(ImageView<const Pixel> left, ImageView
   // The regions need only the colour views: with two threads they run beside the rest.
   const auto regions = [&] {
     Stopwatch watch;
-    RegionStereoResult result = region_stereo(region_view(left, params_.region_scale),
-                                              region_view(right, params_.region_scale), params_.region);
+    RegionStereoResult result = pooled_region_stereo(left, right, params_.region_scale, params_.region);
     out.timing.regions = watch.lap_ms();
     return result;
   };
