@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 
+#include "camera/capture.hpp"
 #include "keystone/camera.hpp"
 #include "keystone/dataset.hpp"
 #include "keystone/io.hpp"
@@ -282,6 +285,187 @@ TEST(FrameSource, BadSourcesAreRefused) {
   test_support::write_string(dir / "noise.avi", "this is not a video at all");
   EXPECT_TRUE(throws_input_error([&] { open_frame_source({(dir / "noise.avi").string()}); }, "not a video"));
   EXPECT_TRUE(throws_input_error([] { open_frame_source({}); }, "one or two paths"));
+}
+
+// ---- Cameras, faked ----------------------------------------------------------------
+
+// What a fake camera does at one grab.
+struct Shot {
+  bool grabbed = true, retrieved = true;
+  double time_s = 0;
+  Photo view;
+};
+
+Shot taken(double time_s, Image<Rgb8> view) { return {true, true, time_s, Photo(std::move(view))}; }
+Shot not_grabbed() { return {false, false, 0, {}}; }
+Shot not_retrieved(double time_s) { return {true, false, time_s, {}}; }
+
+// A camera that plays its shots in order and then grabs nothing, as a silent one
+// does; nothing either once its device file is gone. It counts its failed grabs.
+class FakeCamera final : public CaptureDevice {
+ public:
+  FakeCamera(fs::path path, std::vector<Shot> shots, int& failed_grabs)
+      : path_(std::move(path)), shots_(std::move(shots)), failed_grabs_(failed_grabs) {}
+
+  bool grab() override {
+    const bool grabbed = fs::exists(path_) && next_ < shots_.size() && shots_[next_].grabbed;
+    if (next_ < shots_.size()) last_ = shots_[next_++];
+    if (!grabbed) ++failed_grabs_;
+    return grabbed;
+  }
+  double grab_time_s() const override { return last_.time_s; }
+  bool retrieve(Photo& view) override {
+    if (!last_.retrieved) return false;
+    view = last_.view;
+    return true;
+  }
+
+ private:
+  fs::path path_;
+  std::vector<Shot> shots_;
+  std::size_t next_ = 0;
+  Shot last_;
+  int& failed_grabs_;
+};
+
+// Fake cameras whose device files are in a temporary folder: removing one's file
+// unplugs it. One list of shots is a side-by-side camera, two a left and a right.
+class FakeRig {
+ public:
+  explicit FakeRig(std::vector<std::vector<Shot>> cameras)
+      : shots_(std::move(cameras)), failed_grabs_(shots_.size(), 0) {
+    for (std::size_t i = 0; i < shots_.size(); ++i) {
+      paths_.push_back((dir_ / ("video" + std::to_string(i))).string());
+      test_support::write_string(paths_.back(), "");
+    }
+  }
+
+  // The source reads the rig's shots; the rig must outlive it.
+  std::unique_ptr<FrameSource> open(const FrameSourceOptions& options = {}) {
+    return camera_source(paths_, options, [this](const std::string& path) {
+      const auto camera = static_cast<std::size_t>(std::find(paths_.begin(), paths_.end(), path) - paths_.begin());
+      return std::make_unique<FakeCamera>(path, shots_.at(camera), failed_grabs_.at(camera));
+    });
+  }
+
+  void unplug(std::size_t camera) { fs::remove(paths_.at(camera)); }
+  int failed_grabs(std::size_t camera) const { return failed_grabs_.at(camera); }
+  const std::vector<std::string>& paths() const { return paths_; }
+
+ private:
+  TempDir dir_;
+  std::vector<std::vector<Shot>> shots_;
+  std::vector<int> failed_grabs_;
+  std::vector<std::string> paths_;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+TEST(FrameSource, CameraPairsWithinTheSkewComeInOrderWithTheirTimes) {
+  FakeRig rig({{taken(0.100, numbered_frame(1)), taken(0.133, numbered_frame(2)), taken(0.166, numbered_frame(3))},
+               {taken(0.105, numbered_frame(4)), taken(0.1245, numbered_frame(5)), taken(0.166, numbered_frame(6))}});
+  std::unique_ptr<FrameSource> source = rig.open();
+  EXPECT_EQ(source->description(), "camera " + rig.paths()[0] + " + " + rig.paths()[1]);
+  const double times[] = {0.100, 0.133, 0.166};
+  for (int i = 0; i < 3; ++i) {
+    const std::optional<StereoFrame> frame = source->next();
+    ASSERT_TRUE(frame.has_value()) << "pair " << i << ": " << source->end_reason();
+    EXPECT_EQ(frame->index, i);
+    EXPECT_DOUBLE_EQ(frame->time_s, times[i]) << "a pair is timed by its left grab";
+    EXPECT_EQ(frame->name, "camera");
+    EXPECT_EQ(frame->left.rgb()(3, 4).r, (i + 1) * 40);
+    EXPECT_EQ(frame->right.rgb()(3, 4).r, (i + 4) * 40);
+  }
+  EXPECT_EQ(source->dropped(), 0);
+}
+
+TEST(FrameSource, CameraPairTooFarApartIsDropped) {
+  // The second pair's right view is 15 ms late, the fourth's 15 ms early.
+  FakeRig rig({{taken(0.100, numbered_frame(1)), taken(0.133, numbered_frame(1)), taken(0.166, numbered_frame(2)),
+                taken(0.200, numbered_frame(1)), taken(0.233, numbered_frame(3))},
+               {taken(0.102, numbered_frame(4)), taken(0.148, numbered_frame(4)), taken(0.167, numbered_frame(5)),
+                taken(0.185, numbered_frame(4)), taken(0.233, numbered_frame(6))}});
+  std::unique_ptr<FrameSource> source = rig.open();
+  ASSERT_TRUE(source->next().has_value());
+  EXPECT_EQ(source->dropped(), 0);
+  std::optional<StereoFrame> frame = source->next();
+  ASSERT_TRUE(frame.has_value()) << source->end_reason();
+  EXPECT_DOUBLE_EQ(frame->time_s, 0.166);
+  EXPECT_EQ(frame->index, 1);
+  EXPECT_EQ(frame->left.rgb()(3, 4).r, 80);
+  EXPECT_EQ(frame->right.rgb()(3, 4).r, 200);
+  EXPECT_EQ(source->dropped(), 1);
+  frame = source->next();
+  ASSERT_TRUE(frame.has_value()) << source->end_reason();
+  EXPECT_DOUBLE_EQ(frame->time_s, 0.233);
+  EXPECT_EQ(frame->index, 2);
+  EXPECT_EQ(source->dropped(), 2);
+}
+
+TEST(FrameSource, CameraFailedGrabOrRetrieveIsDropped) {
+  // The second pair's right view cannot be grabbed, the third's left one not retrieved.
+  FakeRig rig({{taken(0.100, numbered_frame(1)), taken(0.133, numbered_frame(1)), not_retrieved(0.166),
+                taken(0.200, numbered_frame(3))},
+               {taken(0.100, numbered_frame(4)), not_grabbed(), taken(0.166, numbered_frame(4)),
+                taken(0.200, numbered_frame(6))}});
+  std::unique_ptr<FrameSource> source = rig.open();
+  std::optional<StereoFrame> frame = source->next();
+  ASSERT_TRUE(frame.has_value()) << source->end_reason();
+  EXPECT_DOUBLE_EQ(frame->time_s, 0.100);
+  frame = source->next();
+  ASSERT_TRUE(frame.has_value()) << source->end_reason();
+  EXPECT_DOUBLE_EQ(frame->time_s, 0.200);
+  EXPECT_EQ(frame->index, 1);
+  EXPECT_EQ(frame->left.rgb()(3, 4).r, 120);
+  EXPECT_EQ(frame->right.rgb()(3, 4).r, 240);
+  EXPECT_EQ(source->dropped(), 2);
+}
+
+TEST(FrameSource, SilentCameraEndsTheSourceAfterTheTimeout) {
+  FakeRig rig({{taken(0.100, numbered_frame(1))}, {taken(0.100, numbered_frame(2))}});
+  FrameSourceOptions options;
+  options.camera_timeout_s = 0.05;
+  std::unique_ptr<FrameSource> source = rig.open(options);
+  ASSERT_TRUE(source->next().has_value()) << source->end_reason();
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE(source->next().has_value());
+  const double waited_s = seconds_since(start);
+  EXPECT_EQ(source->end_reason(), "no frame from the camera for 0.050000 s");
+  EXPECT_GE(waited_s, 0.05);
+  EXPECT_LT(waited_s, 0.5);
+  // Waiting for frames that never come drops nothing.
+  EXPECT_GE(rig.failed_grabs(0), 1);
+  EXPECT_EQ(source->dropped(), 0);
+}
+
+TEST(FrameSource, UnpluggedCameraEndsTheSource) {
+  FakeRig rig({{taken(0.100, numbered_frame(1)), taken(0.133, numbered_frame(1))},
+               {taken(0.100, numbered_frame(2)), taken(0.133, numbered_frame(2))}});
+  std::unique_ptr<FrameSource> source = rig.open();
+  ASSERT_TRUE(source->next().has_value()) << source->end_reason();
+  rig.unplug(1);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE(source->next().has_value());
+  EXPECT_EQ(source->end_reason(), "camera unplugged");
+  EXPECT_LT(seconds_since(start), 1.0) << "the unplugging ends the source, not the 2 s timeout";
+  EXPECT_EQ(source->dropped(), 1);
+}
+
+TEST(FrameSource, SideBySideCameraIsSplitInHalves) {
+  FakeRig rig({{taken(0.100, numbered_frame(1, 64, 24))}});
+  std::unique_ptr<FrameSource> source = rig.open();
+  EXPECT_EQ(source->description(), "camera " + rig.paths()[0] + " (side by side)");
+  const std::optional<StereoFrame> frame = source->next();
+  ASSERT_TRUE(frame.has_value()) << source->end_reason();
+  EXPECT_EQ(frame->left.width(), 32);
+  EXPECT_EQ(frame->right.width(), 32);
+  EXPECT_EQ(frame->left.height(), 24);
+  EXPECT_EQ(frame->left.rgb()(31, 5).g, 31 * 7);
+  EXPECT_EQ(frame->right.rgb()(0, 5).g, 32 * 7);
+  EXPECT_EQ(frame->right.rgb()(0, 5).b, 5 * 9);
+  EXPECT_DOUBLE_EQ(frame->time_s, 0.100);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "camera/capture.hpp"
 #include "camera/opencv_views.hpp"
 #include "keystone/camera.hpp"
 #include "keystone/error.hpp"
@@ -224,13 +225,62 @@ Image<Rgb8> from_opencv(const cv::Mat& bgr) {
   return rgb;
 }
 
-// One or two captures (videos or cameras) delivering the two views.
+// A video file or a V4L2 camera through OpenCV's videoio.
+class OpenCvCapture final : public CaptureDevice {
+ public:
+  // A camera's frames are timed by the steady clock when grabbed, from
+  // `camera_start`; a video's (no start) by its decoder's position.
+  OpenCvCapture(cv::VideoCapture capture, std::optional<Clock::time_point> camera_start)
+      : capture_(std::move(capture)), camera_start_(camera_start) {}
+
+  bool grab() override {
+    if (!capture_.grab()) return false;
+    grab_time_s_ = camera_start_ ? std::chrono::duration<double>(Clock::now() - *camera_start_).count()
+                                 : capture_.get(cv::CAP_PROP_POS_MSEC) / 1000.0;
+    return true;
+  }
+  double grab_time_s() const override { return grab_time_s_; }
+  bool retrieve(Photo& view) override {
+    if (!capture_.retrieve(frame_) || frame_.empty()) return false;
+    view = Photo(from_opencv(frame_));
+    return true;
+  }
+
+ private:
+  cv::VideoCapture capture_;
+  std::optional<Clock::time_point> camera_start_;
+  cv::Mat frame_;
+  double grab_time_s_ = 0;
+};
+
+std::unique_ptr<CaptureDevice> open_video(const std::string& path) {
+  require(fs::is_regular_file(path), path + ": no such video file");
+  cv::VideoCapture capture(path, cv::CAP_FFMPEG);
+  require(capture.isOpened(), path + ": not a video OpenCV can decode");
+  return std::make_unique<OpenCvCapture>(std::move(capture), std::nullopt);
+}
+
+std::unique_ptr<CaptureDevice> open_v4l2_camera(const std::string& path, const FrameSourceOptions& options,
+                                                Clock::time_point start) {
+  require(fs::exists(path), path + ": no such camera device");
+  cv::VideoCapture capture(path, cv::CAP_V4L2);
+  require(capture.isOpened(), path + ": the camera cannot be opened (busy, or not a V4L2 capture device)");
+  capture.set(cv::CAP_PROP_FRAME_WIDTH, options.camera_width);
+  capture.set(cv::CAP_PROP_FRAME_HEIGHT, options.camera_height);
+  capture.set(cv::CAP_PROP_FPS, options.camera_fps);
+  // The newest frame, not a queue of old ones.
+  capture.set(cv::CAP_PROP_BUFFERSIZE, 1);
+  return std::make_unique<OpenCvCapture>(std::move(capture), start);
+}
+
+// One or two capture devices (videos or cameras) delivering the two views.
 class CaptureSource final : public FrameSource {
  public:
   enum class Kind { video, camera };
 
-  CaptureSource(Kind kind, std::vector<std::string> paths, const FrameSourceOptions& options)
-      : kind_(kind), paths_(std::move(paths)), options_(options) {
+  CaptureSource(Kind kind, std::vector<std::string> paths, const FrameSourceOptions& options,
+                OpenCaptureDevice open_device)
+      : kind_(kind), paths_(std::move(paths)), options_(options), open_device_(std::move(open_device)) {
     open();
   }
 
@@ -266,57 +316,33 @@ class CaptureSource final : public FrameSource {
 
  private:
   void open() {
-    captures_.clear();
-    for (const std::string& path : paths_) {
-      cv::VideoCapture capture;
-      if (kind_ == Kind::camera) {
-        require(fs::exists(path), path + ": no such camera device");
-        capture.open(path, cv::CAP_V4L2);
-        require(capture.isOpened(), path + ": the camera cannot be opened (busy, or not a V4L2 capture device)");
-        capture.set(cv::CAP_PROP_FRAME_WIDTH, options_.camera_width);
-        capture.set(cv::CAP_PROP_FRAME_HEIGHT, options_.camera_height);
-        capture.set(cv::CAP_PROP_FPS, options_.camera_fps);
-        // The newest frame, not a queue of old ones.
-        capture.set(cv::CAP_PROP_BUFFERSIZE, 1);
-      } else {
-        require(fs::is_regular_file(path), path + ": no such video file");
-        capture.open(path, cv::CAP_FFMPEG);
-        require(capture.isOpened(), path + ": not a video OpenCV can decode");
-      }
-      captures_.push_back(std::move(capture));
-    }
+    devices_.clear();  // a video is closed before it is opened again
+    for (const std::string& path : paths_) devices_.push_back(open_device_(path));
   }
 
   // One pair, or nothing when a capture failed (dropped for a camera, the end for a video).
   std::optional<StereoFrame> capture() {
     // Grabbing every view first and decoding after keeps the two exposures close.
     std::vector<double> times;
-    for (cv::VideoCapture& capture : captures_) {
-      if (!capture.grab()) {
-        if (kind_ == Kind::camera) ++dropped_;
-        return std::nullopt;
-      }
-      times.push_back(kind_ == Kind::camera ? std::chrono::duration<double>(Clock::now() - start_).count()
-                                            : capture.get(cv::CAP_PROP_POS_MSEC) / 1000.0);
+    for (const std::unique_ptr<CaptureDevice>& device : devices_) {
+      // No frame at all is waiting, not a drop; a view missing from a begun pair is.
+      if (!device->grab()) return times.empty() ? std::nullopt : failed_capture();
+      times.push_back(device->grab_time_s());
     }
-    std::vector<cv::Mat> views(captures_.size());
-    for (std::size_t i = 0; i < captures_.size(); ++i) {
-      if (!captures_[i].retrieve(views[i]) || views[i].empty()) {
-        if (kind_ == Kind::camera) ++dropped_;
-        return std::nullopt;
-      }
-    }
-    if (kind_ == Kind::camera && times.size() == 2 && std::abs(times[1] - times[0]) > options_.max_pair_skew_s) {
-      ++dropped_;
-      return std::nullopt;
+    // Checked before decoding, so that a pair too far apart costs no decode.
+    if (kind_ == Kind::camera && times.size() == 2 && std::abs(times[1] - times[0]) > options_.max_pair_skew_s)
+      return failed_capture();
+    std::vector<Photo> views(devices_.size());
+    for (std::size_t i = 0; i < devices_.size(); ++i) {
+      if (!devices_[i]->retrieve(views[i])) return failed_capture();
     }
     StereoFrame frame;
     frame.name = kind_ == Kind::video ? "frame " + std::to_string(index_) : "camera";
     if (views.size() == 1) {
-      std::tie(frame.left, frame.right) = split_side_by_side(Photo(from_opencv(views[0])), paths_[0]);
+      std::tie(frame.left, frame.right) = split_side_by_side(views[0], paths_[0]);
     } else {
-      frame.left = Photo(from_opencv(views[0]));
-      frame.right = Photo(from_opencv(views[1]));
+      frame.left = std::move(views[0]);
+      frame.right = std::move(views[1]);
     }
     const std::string problem = size_problem(frame, width_, height_);
     require(problem.empty(), description() + ": " + problem);
@@ -328,11 +354,17 @@ class CaptureSource final : public FrameSource {
     return frame;
   }
 
+  // A camera's failed capture is a dropped pair; a video's is its end.
+  std::nullopt_t failed_capture() {
+    if (kind_ == Kind::camera) ++dropped_;
+    return std::nullopt;
+  }
+
   Kind kind_;
   std::vector<std::string> paths_;
   FrameSourceOptions options_;
-  std::vector<cv::VideoCapture> captures_;
-  Clock::time_point start_ = Clock::now();
+  OpenCaptureDevice open_device_;
+  std::vector<std::unique_ptr<CaptureDevice>> devices_;
   std::int64_t index_ = 0, dropped_ = 0;
   double pass_offset_s_ = 0, last_time_s_ = 0;
   int width_ = 0, height_ = 0;
@@ -356,10 +388,19 @@ bool starts_like_image(const fs::path& path) {
 
 }  // namespace
 
+std::unique_ptr<FrameSource> camera_source(const std::vector<std::string>& paths, const FrameSourceOptions& options,
+                                           const OpenCaptureDevice& open_device) {
+  return std::make_unique<CaptureSource>(CaptureSource::Kind::camera, paths, options, open_device);
+}
+
 std::unique_ptr<FrameSource> open_frame_source(const std::vector<std::string>& paths, const FrameSourceOptions& options) {
   require(paths.size() == 1 || paths.size() == 2, "a source is one or two paths (see keystone run --help)");
-  if (std::all_of(paths.begin(), paths.end(), is_camera))
-    return std::make_unique<CaptureSource>(CaptureSource::Kind::camera, paths, options);
+  if (std::all_of(paths.begin(), paths.end(), is_camera)) {
+    // The cameras' grab times count from one start, so that they can be compared.
+    const Clock::time_point start = Clock::now();
+    return camera_source(paths, options,
+                         [options, start](const std::string& path) { return open_v4l2_camera(path, options, start); });
+  }
   for (const std::string& path : paths) {
     require(!is_camera(path), path + ": a camera pairs with a camera only");
     require(fs::exists(path), path + ": no such file or folder");
@@ -370,7 +411,7 @@ std::unique_ptr<FrameSource> open_frame_source(const std::vector<std::string>& p
   for (const std::string& path : paths) require(!fs::is_directory(path), path + ": a folder pairs with a folder only");
   const bool images = starts_like_image(paths[0]);
   if (paths.size() == 2) require(starts_like_image(paths[1]) == images, "a source pairs two images or two videos");
-  if (!images) return std::make_unique<CaptureSource>(CaptureSource::Kind::video, paths, options);
+  if (!images) return std::make_unique<CaptureSource>(CaptureSource::Kind::video, paths, options, open_video);
   if (paths.size() == 1)
     return std::make_unique<FileSource>(std::vector<FilePair>{{paths[0], {}, 0}},
                                         "side-by-side image " + paths[0], options.loop);
