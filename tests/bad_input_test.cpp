@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -160,6 +161,51 @@ const std::string kCalibration =
 
 const fs::path kBoards = "/usr/share/doc/opencv-doc/examples/data";
 
+// KITTI's layout of a rectified pair: f = 400 px, baseline 0.1 m (P_rect_01's -40 px).
+const std::string kKittiCalibration =
+    "calib_time: 09-Jan-2012 13:57:47\n"
+    "S_rect_00: 1.600000e+02 1.200000e+02\n"
+    "R_rect_00: 1 0 0 0 1 0 0 0 1\n"
+    "P_rect_00: 4.000000e+02 0 8.000000e+01 0 0 4.000000e+02 6.000000e+01 0 0 0 1 0\n"
+    "S_rect_01: 1.600000e+02 1.200000e+02\n"
+    "R_rect_01: 1 0 0 0 1 0 0 0 1\n"
+    "P_rect_01: 4.000000e+02 0 8.000000e+01 -4.000000e+01 0 4.000000e+02 6.000000e+01 0 0 0 1 0\n";
+
+// calib_imu_to_velo.txt and calib_velo_to_cam.txt: the sensors share one frame.
+const std::string kKittiIdentityTransform = "calib_time: 25-May-2012 16:47:16\nR: 1 0 0 0 1 0 0 0 1\nT: 0 0 0\n";
+
+constexpr int kDriveFrames = 3;
+
+// A KITTI raw drive (odometry, eval-odometry) of the scene sliding 1 px a frame, with
+// its calibration, GPS/IMU records 1.1 m apart, timestamps, and an estimated
+// trajectory of one pose per frame beside it (estimate.txt, for --estimate).
+void write_kitti_drive(const fs::path& sandbox) {
+  const fs::path drive = sandbox / "drive";
+  for (const char* folder : {"image_00/data", "image_01/data", "oxts/data"}) fs::create_directories(drive / folder);
+  std::string image_times, record_times, estimate;
+  for (int k = 0; k < kDriveFrames; ++k) {
+    char frame[32], record[32], line[96];
+    std::snprintf(frame, sizeof frame, "%010d.png", k);
+    std::snprintf(record, sizeof record, "%010d.txt", k);
+    write_png(drive / "image_00" / "data" / frame, scene(k));
+    write_png(drive / "image_01" / "data" / frame, scene(k + 6));
+    std::snprintf(line, sizeof line, "%.5f 8.43430 116.43 0.0357 0.0090 -2.6087\n", 49.015 + 1e-5 * k);
+    write_string(drive / "oxts" / "data" / record, line);
+    std::snprintf(line, sizeof line, "2011-09-26 13:02:%012.9f\n", 25.9 + 0.1 * k);
+    image_times += line;
+    std::snprintf(line, sizeof line, "2011-09-26 13:02:%012.9f\n", 25.895 + 0.1 * k);
+    record_times += line;
+    std::snprintf(line, sizeof line, "1 0 0 0 0 1 0 0 0 0 1 %.1f\n", 1.1 * k);
+    estimate += line;
+  }
+  write_string(drive / "image_00" / "timestamps.txt", image_times);
+  write_string(drive / "oxts" / "timestamps.txt", record_times);
+  write_string(drive / "calib_cam_to_cam.txt", kKittiCalibration);
+  write_string(drive / "calib_imu_to_velo.txt", kKittiIdentityTransform);
+  write_string(drive / "calib_velo_to_cam.txt", kKittiIdentityTransform);
+  write_string(sandbox / "estimate.txt", estimate);
+}
+
 // The sandbox every row starts from: good inputs for every command.
 void write_good_inputs(const fs::path& dir) {
   const Image<Rgb8> left = scene(0), right = scene(6);
@@ -195,14 +241,30 @@ void write_good_inputs(const fs::path& dir) {
       if (fs::exists(board)) fs::copy_file(board, dir / "boards" / side / (n + ".jpg"));
     }
   }
+  write_kitti_drive(dir);
 }
 
 // ---- What can be wrong ---------------------------------------------------------------
 
 // The role of an input file of a command, which decides the ways it can be wrong. A
 // listed image is one of the images of a folder (frames, negatives): without it the
-// folder just holds one image fewer, so it cannot be missing.
-enum class Input { image, second_view, listed_image, listed_second_view, pfm, cascade, calibration, annotations };
+// folder just holds one image fewer, so it cannot be missing. The KITTI raw drive's
+// own files: a GPS/IMU (OXTS) record, a timestamps.txt, a rigid transform (R and T
+// of calib_imu_to_velo.txt); pose text is a trajectory, one 3x4 pose a line.
+enum class Input {
+  image,
+  second_view,
+  listed_image,
+  listed_second_view,
+  pfm,
+  cascade,
+  calibration,
+  annotations,
+  oxts_record,
+  timestamps,
+  rigid_transform,
+  pose_text,
+};
 
 // A way an input file can be wrong: the bytes to put in its place (nullopt: delete
 // it), made from the good file it replaces. A decoding case tests the image reader,
@@ -218,8 +280,10 @@ struct InputCase {
 // What the matrix puts in place of an input.
 const std::vector<InputCase>& input_cases() {
   using Bytes = std::optional<std::vector<std::uint8_t>>;
-  const std::vector<Input> files = {Input::image,   Input::second_view, Input::pfm,
-                                    Input::cascade, Input::calibration, Input::annotations};
+  const std::vector<Input> files = {Input::image,       Input::second_view, Input::pfm,
+                                    Input::cascade,     Input::calibration, Input::annotations,
+                                    Input::oxts_record, Input::timestamps,  Input::rigid_transform,
+                                    Input::pose_text};
   std::vector<Input> all = files;
   all.insert(all.end(), {Input::listed_image, Input::listed_second_view});
   const std::vector<Input> images = {Input::image, Input::second_view, Input::listed_image, Input::listed_second_view};
@@ -284,6 +348,36 @@ const std::vector<InputCase>& input_cases() {
       {"box_outside_image",
        {Input::annotations},
        [](const fs::path&) -> Bytes { return bytes_of("face.png 1 2147483000 20 2000 64\n"); }},
+      {"oxts_out_of_range",
+       {Input::oxts_record},
+       [](const fs::path&) -> Bytes { return bytes_of("149.01500 8.43430 116.43 0.0357 0.0090 -2.6087\n"); }},
+      // Whole lines, each valid: one line too few for the drive's frames.
+      {"last_line_missing",
+       {Input::timestamps, Input::pose_text},
+       [](const fs::path& f) -> Bytes {
+         std::vector<std::uint8_t> text = read_bytes(f);
+         text.pop_back();  // the last line's newline
+         text.erase(std::find(text.rbegin(), text.rend(), '\n').base(), text.end());
+         return text;
+       }},
+      {"timestamps_back_in_time",
+       {Input::timestamps},
+       [](const fs::path&) -> Bytes {
+         return bytes_of("2011-09-26 13:02:26.0\n2011-09-26 13:02:25.9\n2011-09-26 13:02:26.1\n");
+       }},
+      {"transform_not_a_rotation",
+       {Input::rigid_transform},
+       [](const fs::path&) -> Bytes { return bytes_of("R: 2 0 0 0 1 0 0 0 1\nT: 0 0 0\n"); }},
+      {"pose_not_a_rotation",
+       {Input::pose_text},
+       [](const fs::path&) -> Bytes {
+         return bytes_of("1 0 0 0 0 1 0 0 0 0 1 0\n2 0 0 0 0 1 0 0 0 0 1 1.1\n1 0 0 0 0 1 0 0 0 0 1 2.2\n");
+       }},
+      {"pose_nan",
+       {Input::pose_text},
+       [](const fs::path&) -> Bytes {
+         return bytes_of("1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 nan\n1 0 0 0 0 1 0 0 0 0 1 2.2\n");
+       }},
   };
   return cases;
 }
@@ -317,7 +411,8 @@ const std::vector<OutputCase>& output_cases() {
 // (output_name in the sandbox unless an output case replaces it); inputs are the
 // files it reads, by role, relative to the sandbox. stdout_args, if any, run it with
 // its result going to standard output instead of a file: the row
-// `<command>_stdout_is_dev_full` runs them with /dev/full as standard output.
+// `<command>_stdout_is_dev_full` runs them with /dev/full as standard output (and
+// checks that no file they also name is written).
 struct CommandSpec {
   const char* name;
   std::vector<std::string> args;
@@ -438,6 +533,38 @@ const std::vector<CommandSpec>& commands() {
        {{Input::image, "boards/left/02.jpg"}, {Input::second_view, "boards/right/03.jpg"}},
        {},
        kBoards / "left03.jpg"},
+      // A left frame is one of a folder's; the right frame of the same name must exist.
+      {"odometry",
+       {"odometry", "drive", "--calib", "drive/calib_cam_to_cam.txt", "--json", "{out}", "--poses",
+        "odometry-poses.txt", "--map", "odometry-map.png"},
+       "odometry.json",
+       {{Input::listed_image, "drive/image_00/data/0000000001.png"},
+        {Input::second_view, "drive/image_01/data/0000000002.png"},
+        {Input::calibration, "drive/calib_cam_to_cam.txt"}},
+       {"odometry", "drive", "--calib", "drive/calib_cam_to_cam.txt", "--poses", "odometry-poses.txt"},
+       {}},
+      {"eval_odometry",
+       {"eval-odometry", "drive", "--lengths", "1", "--json", "{out}", "--svg", "trajectory.svg", "--poses",
+        "eval-poses.txt", "--truth-poses", "truth-poses.txt", "--map", "eval-map.png"},
+       "eval-odometry.json",
+       {{Input::listed_image, "drive/image_00/data/0000000001.png"},
+        {Input::second_view, "drive/image_01/data/0000000002.png"},
+        {Input::calibration, "drive/calib_cam_to_cam.txt"},
+        {Input::oxts_record, "drive/oxts/data/0000000001.txt"},
+        {Input::timestamps, "drive/image_00/timestamps.txt"},
+        {Input::timestamps, "drive/oxts/timestamps.txt"},
+        {Input::rigid_transform, "drive/calib_imu_to_velo.txt"},
+        {Input::rigid_transform, "drive/calib_velo_to_cam.txt"}},
+       // The summary goes to standard output whatever files are written.
+       {"eval-odometry", "drive", "--lengths", "1", "--json", "eval-odometry.json", "--map", "eval-map.png"},
+       {}},
+      {"eval_odometry_estimate",
+       {"eval-odometry", "drive", "--estimate", "estimate.txt", "--lengths", "1", "--json", "{out}", "--svg",
+        "trajectory.svg", "--poses", "eval-poses.txt", "--truth-poses", "truth-poses.txt"},
+       "eval-estimate.json",
+       {{Input::pose_text, "estimate.txt"}},
+       {"eval-odometry", "drive", "--estimate", "estimate.txt", "--lengths", "1", "--svg", "trajectory.svg"},
+       {}},
   };
   return specs;
 }

@@ -79,9 +79,9 @@ struct OdometryRun {
 };
 
 // Runs the odometry over every frame, adding each frame's depth to the map when one
-// is given. The calibration is rescaled to the frames' size.
-OdometryRun run_odometry(const DriveFrames& drive, const StereoCalibration& calibration, const OdometryParams& params,
-                         OccupancyGrid* map) {
+// is given. The calibration (read from calibration_file) is rescaled to the frames' size.
+OdometryRun run_odometry(const DriveFrames& drive, const StereoCalibration& calibration,
+                         const std::string& calibration_file, const OdometryParams& params, OccupancyGrid* map) {
   OdometryRun run;
   std::unique_ptr<StereoOdometry> odometry;
   StereoCalibration sized;
@@ -93,7 +93,7 @@ OdometryRun run_odometry(const DriveFrames& drive, const StereoCalibration& cali
             drive.right[i].string() + ": the left and right frames differ in size");
     if (!odometry) {
       width = left.width(), height = left.height();
-      sized = calibration.for_image_size(width, height, "calibration");
+      sized = calibration.for_image_size(width, height, calibration_file);
       odometry = std::make_unique<StereoOdometry>(sized, params);
     }
     require(left.width() == width && left.height() == height,
@@ -155,14 +155,16 @@ void add_odometry_commands(CLI::App& app) {
     const StereoCalibration calibration = read_calibration(args->calib);
     const DriveFrames drive = drive_frames(args->sequence);
     OccupancyGrid map(args->options.map);
-    const OdometryRun run = run_odometry(drive, calibration, args->options.params, args->map.empty() ? nullptr : &map);
+    const OdometryRun run =
+        run_odometry(drive, calibration, args->calib, args->options.params, args->map.empty() ? nullptr : &map);
     const std::string json = run_json(run, drive).dump() + "\n";
     std::vector<OutputFile> files;
     if (!args->json.empty()) files.push_back(text_file(args->json, json));
     if (!args->poses.empty()) files.push_back(text_file(args->poses, kitti_pose_text(run.poses)));
     if (!args->map.empty()) files.push_back({args->map, encode_png(map.render(run.poses))});
-    write_files_atomically(files);
+    // Standard output before the files: when it cannot be written, no file is left behind.
     if (args->json.empty()) print_to_stdout(json);
+    write_files_atomically(files);
   });
 
   struct EvalArgs {
@@ -198,16 +200,23 @@ void add_odometry_commands(CLI::App& app) {
     const fs::path drive = eval->drive;
     const fs::path calib_dir = eval->calib_dir.empty() ? drive : fs::path(eval->calib_dir);
     const Trajectory truth = kitti_ground_truth(drive, calib_dir);
-    const StereoCalibration calibration = read_calibration(calib_dir / "calib_cam_to_cam.txt");
+    const fs::path calibration_file = calib_dir / "calib_cam_to_cam.txt";
+    const StereoCalibration calibration = read_calibration(calibration_file);
     const DriveFrames frames = drive_frames(drive);
     require(truth.size() == frames.left.size(), drive.string() + ": " + std::to_string(frames.left.size()) +
                                                     " frames but " + std::to_string(truth.size()) + " OXTS records");
+    // Read before the odometry runs, so that bad timestamps do not cost a whole run.
+    const Trajectory synced_truth = kitti_ground_truth(drive, calib_dir, /*at_image_times=*/true);
+    require(synced_truth.size() == frames.left.size(),
+            (drive / "image_00" / "timestamps.txt").string() + ": " + std::to_string(synced_truth.size()) +
+                " timestamps for the drive's " + std::to_string(frames.left.size()) + " frames");
     require(eval->estimate.empty() || eval->map.empty(), "eval-odometry: --map needs the odometry run, not --estimate");
     OccupancyGrid map(eval->options.map);
     std::optional<OdometryRun> run;
     Trajectory estimate;
     if (eval->estimate.empty()) {
-      run = run_odometry(frames, calibration, eval->options.params, eval->map.empty() ? nullptr : &map);
+      run = run_odometry(frames, calibration, calibration_file.string(), eval->options.params,
+                         eval->map.empty() ? nullptr : &map);
       estimate = run->poses;
     } else {
       const std::vector<std::uint8_t> bytes = read_file(eval->estimate);
@@ -215,7 +224,6 @@ void add_odometry_commands(CLI::App& app) {
       require(estimate.size() == truth.size(), eval->estimate + ": " + std::to_string(estimate.size()) +
                                                    " poses for the drive's " + std::to_string(truth.size()) + " frames");
     }
-    const Trajectory synced_truth = kitti_ground_truth(drive, calib_dir, /*at_image_times=*/true);
     const auto evaluation = [&](const Trajectory& ground_truth) {
       const TrajectoryErrors errors = relative_errors(estimate, ground_truth, eval->lengths, eval->step);
       nlohmann::json segments = nlohmann::json::array();
@@ -252,7 +260,6 @@ void add_odometry_commands(CLI::App& app) {
     if (!eval->poses.empty()) files.push_back(text_file(eval->poses, kitti_pose_text(estimate)));
     if (!eval->truth_poses.empty()) files.push_back(text_file(eval->truth_poses, kitti_pose_text(truth)));
     if (!eval->map.empty()) files.push_back({eval->map, encode_png(map.render(estimate))});
-    write_files_atomically(files);
     std::string summary;
     char line[512];
     if (run) {
@@ -274,7 +281,9 @@ void add_odometry_commands(CLI::App& app) {
                     e["end_point_error_m"].get<double>());
       summary += line;
     }
+    // Standard output before the files: when it cannot be written, no file is left behind.
     print_to_stdout(summary);
+    write_files_atomically(files);
   });
 }
 
