@@ -10,6 +10,7 @@ set(KEYSTONE_FUZZ_TARGETS
   annotations
   camera_calibration
   pose_text
+  kitti_text
 )
 
 # ctest runs every target briefly over its seeds: the smoke run of scripts/test.

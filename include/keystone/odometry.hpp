@@ -203,7 +203,9 @@ Trajectory kitti_ground_truth(const std::filesystem::path& drive, const std::fil
                               bool at_image_times = false);
 
 // Seconds since the first line's midnight of a KITTI timestamps.txt
-// ("YYYY-MM-DD HH:MM:SS.fraction" a line); times must not decrease.
+// ("YYYY-MM-DD HH:MM:SS.fraction" a line); times must not decrease, and there must
+// be one. The frame sources read image_00/timestamps.txt with it too.
+std::vector<double> parse_kitti_timestamps(std::string_view text, const std::string& name);
 std::vector<double> read_kitti_timestamps(const std::filesystem::path& path);
 // The poses at times `at`, interpolated between poses known at increasing `times`
 // (translation linearly, rotation by slerp), held at the ends beyond them.

@@ -216,6 +216,26 @@ TEST(FrameSource, KittiDriveWithTimestampsAndAFrameThatCannotBeRead) {
   EXPECT_EQ(source->dropped(), 1);
 }
 
+// Frames named other than by number still play, in name order at 10 Hz; a bad
+// timestamps file is refused with its name.
+TEST(FrameSource, KittiDriveWithFramesNotNamedByNumber) {
+  TempDir dir;
+  fs::create_directories(dir / "image_00" / "data");
+  fs::create_directories(dir / "image_01" / "data");
+  for (const char* name : {"a.png", "b.png"}) {
+    write_png(dir.path() / "image_00" / "data" / name, numbered_frame(1));
+    write_png(dir.path() / "image_01" / "data" / name, numbered_frame(2));
+  }
+  std::unique_ptr<FrameSource> source = open_frame_source({dir.path().string()});
+  std::vector<double> times;
+  while (std::optional<StereoFrame> frame = source->next()) times.push_back(frame->time_s);
+  ASSERT_EQ(times.size(), 2u);
+  EXPECT_NEAR(times[1] - times[0], 0.1, 1e-9);
+
+  test_support::write_string(dir.path() / "image_00" / "timestamps.txt", "2011-09-26 13:02:25.5\n2011-09-26 13:02:25.4\n");
+  EXPECT_TRUE(throws_input_error([&] { open_frame_source({dir.path().string()}); }, "timestamps.txt: line 2 goes back"));
+}
+
 TEST(FrameSource, EurocSequenceIsTimedByItsFileNames) {
   TempDir dir;
   for (const char* cam : {"cam0", "cam1"}) {

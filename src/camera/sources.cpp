@@ -4,8 +4,8 @@
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <fstream>
-#include <sstream>
 #include <thread>
 
 #include "camera/capture.hpp"
@@ -13,6 +13,7 @@
 #include "keystone/camera.hpp"
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
+#include "keystone/odometry.hpp"
 
 namespace keystone {
 
@@ -130,34 +131,21 @@ std::vector<std::pair<fs::path, fs::path>> same_names(const fs::path& left, cons
   return pairs;
 }
 
-// KITTI raw timestamps: "2011-09-26 13:02:25.964389445", one line per frame; the
-// time of day in seconds.
-std::vector<double> read_kitti_times(const fs::path& path) {
-  std::vector<double> times;
-  std::ifstream in(path);
-  std::string date, clock;
-  while (in >> date >> clock) {
-    int hours = 0, minutes = 0;
-    double seconds = 0;
-    char c1 = 0, c2 = 0;
-    std::istringstream fields(clock);
-    if (!(fields >> hours >> c1 >> minutes >> c2 >> seconds) || c1 != ':' || c2 != ':')
-      throw InputError(path.string() + ": expected lines \"YYYY-MM-DD HH:MM:SS.fraction\"");
-    times.push_back(hours * 3600.0 + minutes * 60.0 + seconds);
-  }
-  return times;
-}
-
 std::unique_ptr<FrameSource> kitti_source(const fs::path& drive, const FrameSourceOptions& options) {
   const fs::path left = drive / "image_00" / "data", right = drive / "image_01" / "data";
   const std::vector<std::pair<fs::path, fs::path>> files = same_names(left, right);
   require(!files.empty(), drive.string() + ": no frame is in both image_00/data and image_01/data");
   std::vector<double> times;
-  if (fs::exists(drive / "image_00" / "timestamps.txt")) times = read_kitti_times(drive / "image_00" / "timestamps.txt");
+  if (fs::exists(drive / "image_00" / "timestamps.txt"))
+    times = read_kitti_timestamps(drive / "image_00" / "timestamps.txt");
   std::vector<FilePair> pairs;
   for (const auto& [l, r] : files) {
-    // The frame number is the file name; its time is that line of timestamps.txt.
-    const std::size_t number = std::stoul(l.stem().string());
+    // The frame number is the file name (its place in name order if the name is no
+    // number); its time is that line of timestamps.txt, else 10 Hz.
+    const std::string stem = l.stem().string();
+    std::size_t parsed = 0;
+    const auto [stop, error] = std::from_chars(stem.data(), stem.data() + stem.size(), parsed);
+    const std::size_t number = error == std::errc() && stop == stem.data() + stem.size() ? parsed : pairs.size();
     const double time = number < times.size() ? times[number] - times.front() : double(number) * 0.1;
     pairs.push_back({l, r, time});
   }

@@ -125,9 +125,12 @@ Trajectory kitti_ground_truth(const fs::path& drive, const fs::path& calib_dir, 
 }
 
 std::vector<double> read_kitti_timestamps(const fs::path& path) {
-  const std::string name = path.string();
+  return parse_kitti_timestamps(read_text(path), path.string());
+}
+
+std::vector<double> parse_kitti_timestamps(std::string_view text, const std::string& name) {
   std::vector<double> times;
-  for_each_line(read_text(path), [&](std::string_view line, int number) {
+  for_each_line(text, [&](std::string_view line, int number) {
     line = calib::trim(line);
     if (line.empty()) return;
     const std::string where = "line " + std::to_string(number);
