@@ -114,7 +114,6 @@ nlohmann::json perception_record(const FramePerception& frame, const std::option
 // The left view with the matched regions' hulls (thin, own colours), the matched
 // line segments coloured by disparity from blue (0) to red (max_disparity) and the
 // face boxes in white.
-Image<Rgb8> draw_perception(ImageView<const Rgb8> left, const FramePerception& frame, double max_disparity);
 Image<Rgb8> draw_perception(const Photo& left, const FramePerception& frame, double max_disparity);
 
 }  // namespace keystone

@@ -225,9 +225,8 @@ nlohmann::json perception_record(const FramePerception& frame, const std::option
   return record;
 }
 
-namespace {
-
-void draw_perception_on(Image<Rgb8>& canvas, const FramePerception& frame, double max_disparity) {
+Image<Rgb8> draw_perception(const Photo& left, const FramePerception& frame, double max_disparity) {
+  Image<Rgb8> canvas = left.to_rgb();
   if (frame.regions) {
     const RegionStereoResult& regions = *frame.regions;
     const Segmentation& segmentation = regions.left[static_cast<std::size_t>(regions.best_segmentation)];
@@ -245,19 +244,6 @@ void draw_perception_on(Image<Rgb8>& canvas, const FramePerception& frame, doubl
   if (frame.faces) {
     for (const FaceDistance& f : *frame.faces) draw_rect(canvas, f.box, Rgb8{255, 255, 255});
   }
-}
-
-}  // namespace
-
-Image<Rgb8> draw_perception(ImageView<const Rgb8> left, const FramePerception& frame, double max_disparity) {
-  Image<Rgb8> canvas(left);
-  draw_perception_on(canvas, frame, max_disparity);
-  return canvas;
-}
-
-Image<Rgb8> draw_perception(const Photo& left, const FramePerception& frame, double max_disparity) {
-  Image<Rgb8> canvas = left.to_rgb();
-  draw_perception_on(canvas, frame, max_disparity);
   return canvas;
 }
 
