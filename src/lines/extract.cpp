@@ -100,15 +100,14 @@ void clear_columns(GradientRow g, int from, int to) {
   std::fill(g.magnitude + from, g.magnitude + to, 0.0f);
 }
 
-// Stage 3 on row y: a pixel stays (ridge 1) where its magnitude reaches the
-// threshold and peaks across the edge (the gradient direction quantised to 0, 45,
-// 90 or 135 degrees; strict on one side so that a plateau two pixels wide keeps
-// one). Branch-free, so that it vectorises. Columns 0 and w - 1 are left alone.
-KEYSTONE_ROW_LOOP void thin_row(GradientRow g, const float* __restrict above, const float* __restrict below,
-                                float threshold, int w, std::uint8_t* __restrict ridge) {
-  const float* __restrict gx = g.gx;
-  const float* __restrict gy = g.gy;
-  const float* __restrict m = g.magnitude;
+// Stage 3 on row y: a pixel stays where its magnitude reaches the threshold and
+// peaks across the edge (the gradient direction quantised to 0, 45, 90 or 135
+// degrees; strict on one side so that a plateau two pixels wide keeps one). A pixel
+// that stays keeps its gradient in `kept`, one that does not gets zeros. Branch-free,
+// so that it vectorises. Columns 0 and w - 1 are left alone.
+KEYSTONE_ROW_LOOP void thin_row(const float* __restrict gx, const float* __restrict gy, const float* __restrict m,
+                                const float* __restrict above, const float* __restrict below, float threshold, int w,
+                                float* __restrict kept_gx, float* __restrict kept_gy, float* __restrict kept_m) {
   for (int x = 1; x + 1 < w; ++x) {
     const float ax = std::abs(gx[x]), ay = std::abs(gy[x]);
     const bool horizontal = ay * 128 <= ax * 53;  // within 22.5 degrees of horizontal
@@ -124,7 +123,39 @@ KEYSTONE_ROW_LOOP void thin_row(GradientRow g, const float* __restrict above, co
     const float steep_behind = vertical ? up : diagonal_behind;
     const float ahead = horizontal ? right : steep_ahead;
     const float behind = horizontal ? left : steep_behind;
-    ridge[x] = static_cast<std::uint8_t>((m[x] >= threshold) & (m[x] >= ahead) & (m[x] > behind));
+    const float stays = static_cast<float>((m[x] >= threshold) & (m[x] >= ahead) & (m[x] > behind));
+    kept_gx[x] = gx[x] * stays;
+    kept_gy[x] = gy[x] * stays;
+    kept_m[x] = m[x] * stays;
+  }
+}
+
+// Still stage 3, on row y of the thinned pixels (zeros elsewhere) with the rows above
+// and below: a thinned pixel is kept for the segmentation (ridge 1) when one of its
+// eight neighbours is thinned too with a gradient within the angle tolerance of its
+// own. On a line, the pixels along it agree; a pixel no neighbour agrees with can
+// only start a region of one pixel. In texture that is about a fifth of the thinned
+// pixels, and dropping them here, vectorised, saves their region growing. Compared
+// as cos(angle) m m' < g . g', which no pixel without a gradient passes.
+KEYSTONE_ROW_LOOP void agree_row(GradientRow above, GradientRow row, GradientRow below, float min_cos, int w,
+                                 std::uint8_t* __restrict ridge) {
+  const float* __restrict ax = above.gx;
+  const float* __restrict ay = above.gy;
+  const float* __restrict am = above.magnitude;
+  const float* __restrict cx = row.gx;
+  const float* __restrict cy = row.gy;
+  const float* __restrict cm = row.magnitude;
+  const float* __restrict bx = below.gx;
+  const float* __restrict by = below.gy;
+  const float* __restrict bm = below.magnitude;
+  for (int x = 1; x + 1 < w; ++x) {
+    const float gx = cx[x], gy = cy[x], limit = min_cos * cm[x];
+    const auto agrees = [&](const float* __restrict nx, const float* __restrict ny, const float* __restrict nm, int i) {
+      return limit * nm[i] < gx * nx[i] + gy * ny[i];
+    };
+    ridge[x] = static_cast<std::uint8_t>(agrees(ax, ay, am, x - 1) | agrees(ax, ay, am, x) | agrees(ax, ay, am, x + 1) |
+                                         agrees(cx, cy, cm, x - 1) | agrees(cx, cy, cm, x + 1) |
+                                         agrees(bx, by, bm, x - 1) | agrees(bx, by, bm, x) | agrees(bx, by, bm, x + 1));
   }
 }
 
@@ -201,8 +232,16 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   // comparing against min_gradient.
   float threshold = static_cast<float>(params.min_gradient);
   if (threshold < params.min_gradient) threshold = std::nextafter(threshold, std::numeric_limits<float>::infinity());
+  // The thinned rows: the agreement test of row y waits for row y + 1.
+  RowRing<float> kept_gx(3, w), kept_gy(3, w), kept_magnitude(3, w);
+  const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
+  const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
   std::vector<std::uint8_t> ridge(static_cast<std::size_t>(w), 0);
   std::vector<int> columns(static_cast<std::size_t>(w));
+  const auto agree_and_list = [&](int y) {
+    agree_row(kept_row(y - 1), kept_row(y), kept_row(y + 1), min_cos, w, ridge.data());
+    list_ridge_row(kept_row(y), ridge.data(), y, columns, map);
+  };
   std::fill(table.row(0), table.row(0) + w + 1, 0u);
   int table_rows = 1;  // rows 0 .. table_rows - 1 computed
   Stopwatch stage;
@@ -224,11 +263,17 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     }
     timing.gradients += stage.lap_ms();
     for (int y = std::max(first - 1, 1); y < std::min(end - 1, h - 1); ++y) {
-      thin_row(gradient_row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, w, ridge.data());
-      list_ridge_row(gradient_row(y), ridge.data(), y, columns, map);
+      const GradientRow kept = kept_row(y);
+      thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, w, kept.gx,
+               kept.gy, kept.magnitude);
+      if (y >= 2) agree_and_list(y - 1);
     }
     timing.thinning += stage.lap_ms();
   }
+  // Rows 0 and h - 1 have no thinned pixels; row 0's slot was zero until row 3 was thinned.
+  clear_columns(kept_row(h - 1), 0, w);
+  agree_and_list(h - 2);
+  timing.thinning += stage.lap_ms();
   // Row h - 1 holds no thinned pixels: its blocks close the numbering.
   std::fill(map.block_first.end() - map.blocks_per_row, map.block_first.end(),
             static_cast<std::int32_t>(map.features.size()));
@@ -346,19 +391,19 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   constexpr int kDx[9] = {-1, 0, 1, -1, 0, 1, -1, 0, 1};
   constexpr int kDy[9] = {-1, -1, -1, 0, 0, 0, 1, 1, 1};
   std::uint8_t* rank = map.rank.data();
-  // The region being grown fills `work` from the front, its pixels still to visit
-  // (a stack) from the back: together they never hold more than every pixel.
-  // Left uninitialised: most regions are small and touch only both ends.
-  const std::size_t bottom = features.size();
-  const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(bottom);
+  // The region being grown, in the order its pixels joined; it is also the queue of
+  // pixels whose neighbours are still to try (breadth first, as LSD grows). A line
+  // grown from within thus advances at both ends in turn, and each step reads a pixel
+  // that joined a step or more before, not the one that joined last.
+  // Left uninitialised: most regions are small.
+  const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
   const auto grow = [&](const Seed seed, std::uint8_t& seed_cell) {
-    std::size_t region_size = 0, top = bottom;
-    work[--top] = {seed.x, seed.y, map.number(seed.x, seed.y, seed_cell)};
+    work[0] = {seed.x, seed.y, map.number(seed.x, seed.y, seed_cell)};
     seed_cell = 0;
+    std::size_t region_size = 1;
     Point2 sum{0, 0};
-    while (top != bottom) {
-      const Pixel p = work[top++];
-      work[region_size++] = p;
+    for (std::size_t next = 0; next < region_size; ++next) {
+      const Pixel p = work[next];
       const RidgeDirection d = directions[static_cast<std::size_t>(p.index)];
       sum.x += d.ux, sum.y += d.uy;
       // Compared against the mean direction times its length: no division per pixel.
@@ -369,15 +414,14 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         const int k = std::countr_zero(mask);
         const int x = p.x + kDx[k], y = p.y + kDy[k];
         std::uint8_t& cell = centre[kDy[k] * w + kDx[k]];
-        const Pixel q{x, y, map.number(x, y, cell)};
-        const RidgeDirection e = directions[static_cast<std::size_t>(q.index)];
+        const std::int32_t index = map.number(x, y, cell);
+        const RidgeDirection e = directions[static_cast<std::size_t>(index)];
         // Whether a neighbour joins is as unpredictable as texture: it is written
-        // below the stack either way and kept by moving the top, without a branch.
-        // The slot is free: a free neighbour means some thinned pixel is in
-        // neither the region nor the stack.
+        // after the region either way and kept by growing it, without a branch. The
+        // slot exists: a free neighbour is a thinned pixel not in the region.
         const bool joins = !(e.ux * sum.x + e.uy * sum.y < limit);
-        work[top - 1] = q;
-        top -= static_cast<std::size_t>(joins);
+        work[region_size] = {x, y, index};
+        region_size += static_cast<std::size_t>(joins);
         cell = static_cast<std::uint8_t>(cell & -static_cast<unsigned>(!joins));
       }
     }

@@ -45,10 +45,12 @@ TEST(ExtractLines, SquareGivesItsFourSidesWithTheBrightSideOnTheRight) {
       EXPECT_NEAR(turn, 0, 1e-9);
       EXPECT_EQ(beside(image, s, 1), 200) << "scale " << scale;
       EXPECT_EQ(beside(image, s, -1), 50) << "scale " << scale;
-      // Sides lie on the edge between columns or rows 29 and 30, or 69 and 70.
-      const bool vertical = std::abs(s.p1.x - s.p2.x) < 1e-6;
-      const double across = vertical ? s.p1.x : s.p1.y;
-      EXPECT_TRUE(std::abs(across - 29.5) <= 0.5 || std::abs(across - 69.5) <= 0.5) << across;
+      // Sides lie on the edge between columns or rows 29 and 30, or 69 and 70 (both
+      // ends: at coarse scales the corners' blurred gradients may tilt a side a little).
+      const bool vertical = std::abs(s.p1.x - s.p2.x) < std::abs(s.p1.y - s.p2.y);
+      for (const double across : {vertical ? s.p1.x : s.p1.y, vertical ? s.p2.x : s.p2.y}) {
+        EXPECT_TRUE(std::abs(across - 29.5) <= 0.5 || std::abs(across - 69.5) <= 0.5) << across << " scale " << scale;
+      }
     }
   }
 }
@@ -62,8 +64,9 @@ TEST(ExtractLines, TimesEveryStage) {
 }
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
-// recorded from the extraction before its speed work (commit 9c8e8fa), which kept
-// every operation that decides or rounds: the output is the same to the last bit.
+// recorded when thinned pixels no neighbour agrees with were first dropped and
+// regions first grown breadth first; speed work that keeps every operation that
+// decides or rounds keeps them to the last bit.
 TEST(ExtractLines, AloeOutputIsPinned) {
   const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
@@ -71,21 +74,21 @@ TEST(ExtractLines, AloeOutputIsPinned) {
   ASSERT_EQ(image.width(), 641);
   ASSERT_EQ(image.height(), 555);
   const std::vector<LineSegment> segments = extract_lines(image).segments;
-  ASSERT_EQ(segments.size(), 716u);
+  ASSERT_EQ(segments.size(), 718u);
   long support = 0;
   double length = 0, strength = 0;
   for (const LineSegment& s : segments) support += s.support, length += s.length, strength += s.strength;
-  EXPECT_EQ(support, 13306);
-  EXPECT_NEAR(length, 11933.4936134191, 1e-6);
-  EXPECT_NEAR(strength, 27871.5490767908, 1e-6);
+  EXPECT_EQ(support, 13234);
+  EXPECT_NEAR(length, 11841.4252829758, 1e-6);
+  EXPECT_NEAR(strength, 27715.8724893602, 1e-6);
   struct Pinned {
     std::size_t index;
     double x1, y1, x2, y2;
     int support;
   };
-  for (const Pinned& p : {Pinned{0, 209.000000, 323.000000, 192.000000, 323.000000, 18},
-                          Pinned{358, 556.971611, 15.899857, 567.940556, 12.790312, 12},
-                          Pinned{715, 313.010112, 538.854329, 295.000799, 539.067482, 19}}) {
+  for (const Pinned& p : {Pinned{0, 616.000000, 371.000000, 601.000000, 371.000000, 16},
+                          Pinned{359, 367.918741, 121.704725, 379.841391, 118.423651, 13},
+                          Pinned{717, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
     const LineSegment& s = segments[p.index];
     EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
     EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
