@@ -2,6 +2,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <span>
@@ -188,21 +189,30 @@ struct RidgeMap {
   }
 };
 
-// Appends the thinned pixels of row y (ridge flags) to the map.
-void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, std::vector<int>& columns, RidgeMap& map) {
-  // Branch-free compaction first: the flags are too irregular to predict.
-  int count = 0;
-  for (int x = 1; x + 1 < map.width; ++x) {
-    columns[static_cast<std::size_t>(count)] = x;
-    count += ridge[x];
+// Bit i set where flags[i] (0 or 1) is 1, for the kBlock flags from `flags`.
+std::uint64_t block_bits(const std::uint8_t* flags) {
+  static_assert(kBlock == 64);
+  std::uint64_t bits = 0;
+  for (int byte = 0; byte < 8; ++byte) {
+    std::uint64_t eight;
+    std::memcpy(&eight, flags + 8 * byte, 8);
+    // Moves each byte's low bit to bit 56 + its byte index; the partial products
+    // never share a position, so nothing carries into the top byte.
+    bits |= (eight * 0x0102040810204080u >> 56) << (8 * byte);
   }
+  return bits;
+}
+
+// Appends the thinned pixels of row y to the map; `ridge` holds a flag per pixel and
+// zeros up to the end of the last block.
+void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, RidgeMap& map) {
   std::int32_t* block_first = map.block_first.data() + static_cast<std::ptrdiff_t>(y) * map.blocks_per_row;
   std::uint8_t* rank = map.rank.row(y);
-  int i = 0;
   for (int block = 0; block < map.blocks_per_row; ++block) {
     block_first[block] = static_cast<std::int32_t>(map.features.size());
-    for (int cell = 1; i < count && columns[static_cast<std::size_t>(i)] < (block + 1) * kBlock; ++i, ++cell) {
-      const int x = columns[static_cast<std::size_t>(i)];
+    int cell = 1;
+    for (std::uint64_t bits = block_bits(ridge + block * kBlock); bits != 0; bits &= bits - 1, ++cell) {
+      const int x = block * kBlock + std::countr_zero(bits);
       const float m = g.magnitude[x];
       rank[x] = static_cast<std::uint8_t>(cell);
       map.directions.push_back({g.gx[x] / m, g.gy[x] / m});
@@ -236,11 +246,10 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   RowRing<float> kept_gx(3, w), kept_gy(3, w), kept_magnitude(3, w);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
   const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
-  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(w), 0);
-  std::vector<int> columns(static_cast<std::size_t>(w));
+  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.blocks_per_row * kBlock), 0);
   const auto agree_and_list = [&](int y) {
     agree_row(kept_row(y - 1), kept_row(y), kept_row(y + 1), min_cos, w, ridge.data());
-    list_ridge_row(kept_row(y), ridge.data(), y, columns, map);
+    list_ridge_row(kept_row(y), ridge.data(), y, map);
   };
   std::fill(table.row(0), table.row(0) + w + 1, 0u);
   int table_rows = 1;  // rows 0 .. table_rows - 1 computed
