@@ -470,12 +470,24 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
   struct Oriented {
     LineSegment s;
     double ux, uy;  // unit direction
+    double offset;  // of the line from the origin along the normal; growing along the line keeps it
     bool alive;
     double distance(Point2 p) const { return std::abs(-(p.x - s.p1.x) * uy + (p.y - s.p1.y) * ux); }
     double along(Point2 p) const { return (p.x - s.p1.x) * ux + (p.y - s.p1.y) * uy; }
   };
   std::vector<Oriented> lines;
-  for (const LineSegment& s : segments) lines.push_back({s, std::cos(s.angle), std::sin(s.angle), true});
+  for (const LineSegment& s : segments) {
+    const double ux = std::cos(s.angle), uy = std::sin(s.angle);
+    lines.push_back({s, ux, uy, -s.p1.x * uy + s.p1.y * ux, true});
+  }
+  // Lines within merge_angle of each other are many where edges run along the image
+  // axes, and most lie far apart: the end point p of b within merge_distance of a's
+  // line needs |offset_a - offset_b| <= merge_distance + turn |p|, a cheap test first.
+  const auto may_touch = [&](const Oriented& a, const Oriented& b, double turn) {
+    const auto norm = [](Point2 p) { return std::abs(p.x) + std::abs(p.y); };  // >= |p|
+    const double slack = params.merge_distance + turn * std::max(norm(a.s.p1), norm(b.s.p1)) + 1e-6;
+    return std::abs(a.offset - b.offset) <= slack;
+  };
   // Absorbs b into a when they are collinear, close and overlapping or nearly touching.
   auto absorb = [&](Oriented& a, const Oriented& b) {
     const double d = params.merge_distance;
@@ -503,9 +515,10 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
     for (std::size_t i = 0; i < n; ++i) {
       // The following segments, wrapping past +pi, while their direction is close.
       for (std::size_t step = 1; step < n; ++step) {
-        const std::size_t j = (i + step) % n;
+        const std::size_t j = i + step < n ? i + step : i + step - n;
         const double turn = lines[j].s.angle - lines[i].s.angle + (j < i ? 2 * std::numbers::pi : 0.0);
         if (turn > params.merge_angle) break;
+        if (!may_touch(lines[i], lines[j], turn)) continue;
         Oriented& a = lines[i].s.length >= lines[j].s.length ? lines[i] : lines[j];
         Oriented& b = &a == &lines[i] ? lines[j] : lines[i];
         if (!a.alive || !b.alive || !absorb(a, b)) continue;
