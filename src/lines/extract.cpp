@@ -177,12 +177,21 @@ struct RidgeFeatures {
 // region growing reads that byte for every neighbour, so it should stay in cache.
 constexpr int kBlock = 64;
 
+// Region growing starts from the strongest thinned pixels: they are counted by
+// quarter gray levels of magnitude, strongest first, while they are listed. The Haar
+// features are mean differences of 8-bit levels, so no magnitude exceeds 255 sqrt(2).
+constexpr int kStrengthBins = static_cast<int>(255 * std::numbers::sqrt2 * 4) + 2;
+int strength_bin(float magnitude) {
+  return std::clamp(kStrengthBins - 1 - static_cast<int>(magnitude * 4), 0, kStrengthBins - 1);
+}
+
 struct RidgeMap {
   int width = 0, blocks_per_row = 0;
   std::vector<RidgeDirection> directions;  // by number
   std::vector<RidgeFeatures> features;     // by number
   std::vector<std::int32_t> block_first;   // number of each block's first thinned pixel, row by row
   Image<std::uint8_t> rank;
+  std::vector<std::int32_t> bin_count = std::vector<std::int32_t>(kStrengthBins, 0);  // by strength_bin()
 
   std::int32_t number(int x, int y, std::uint8_t cell) const {
     return block_first[static_cast<std::size_t>(y * blocks_per_row + x / kBlock)] + cell - 1;
@@ -217,6 +226,7 @@ void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, RidgeMap& m
       rank[x] = static_cast<std::uint8_t>(cell);
       map.directions.push_back({g.gx[x] / m, g.gy[x] / m});
       map.features.push_back({x, m, g.gx[x], g.gy[x]});
+      ++map.bin_count[static_cast<std::size_t>(strength_bin(m))];
     }
   }
 }
@@ -375,14 +385,8 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   const int w = map.width, h = map.rank.height();
   // Strongest first, by a counting sort on the magnitude in quarter levels; scan
   // order within a bin keeps the result independent of any sort's tie-breaking.
-  float strongest = 0;
-  for (const RidgeFeatures& f : features) strongest = std::max(strongest, f.magnitude);
-  const auto bin = [&](const RidgeFeatures& f) {
-    return static_cast<std::size_t>(static_cast<int>((strongest - f.magnitude) * 4));
-  };
-  std::vector<std::int32_t> start(static_cast<std::size_t>(strongest * 4) + 2, 0);
-  for (const RidgeFeatures& f : features) ++start[bin(f) + 1];
-  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  std::vector<std::int32_t> start(kStrengthBins, 0);
+  for (std::size_t i = 1; i < start.size(); ++i) start[i] = start[i - 1] + map.bin_count[i - 1];
   struct Seed {
     int x, y;
   };
@@ -392,7 +396,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
     const std::int32_t end = map.block_first[static_cast<std::size_t>((y + 1) * map.blocks_per_row)];
     for (; i < end; ++i) {
       const RidgeFeatures& f = features[static_cast<std::size_t>(i)];
-      seeds[start[bin(f)]++] = {f.x, y};
+      seeds[start[static_cast<std::size_t>(strength_bin(f.magnitude))]++] = {f.x, y};
     }
   }
   const double min_cos = std::cos(params.angle_tolerance);

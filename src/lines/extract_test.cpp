@@ -64,9 +64,9 @@ TEST(ExtractLines, TimesEveryStage) {
 }
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
-// recorded when thinned pixels no neighbour agrees with were first dropped and
-// regions first grown breadth first; speed work that keeps every operation that
-// decides or rounds keeps them to the last bit.
+// recorded when thinned pixels no neighbour agrees with were first dropped, regions
+// first grown breadth first and seeds first binned by absolute strength; speed work
+// that keeps every operation that decides or rounds keeps them to the last bit.
 TEST(ExtractLines, AloeOutputIsPinned) {
   const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
@@ -74,21 +74,21 @@ TEST(ExtractLines, AloeOutputIsPinned) {
   ASSERT_EQ(image.width(), 641);
   ASSERT_EQ(image.height(), 555);
   const std::vector<LineSegment> segments = extract_lines(image).segments;
-  ASSERT_EQ(segments.size(), 718u);
+  ASSERT_EQ(segments.size(), 719u);
   long support = 0;
   double length = 0, strength = 0;
   for (const LineSegment& s : segments) support += s.support, length += s.length, strength += s.strength;
-  EXPECT_EQ(support, 13234);
-  EXPECT_NEAR(length, 11841.4252829758, 1e-6);
-  EXPECT_NEAR(strength, 27715.8724893602, 1e-6);
+  EXPECT_EQ(support, 13239);
+  EXPECT_NEAR(length, 11845.7785134467, 1e-6);
+  EXPECT_NEAR(strength, 27784.9748104541, 1e-6);
   struct Pinned {
     std::size_t index;
     double x1, y1, x2, y2;
     int support;
   };
-  for (const Pinned& p : {Pinned{0, 616.000000, 371.000000, 601.000000, 371.000000, 16},
-                          Pinned{359, 367.918741, 121.704725, 379.841391, 118.423651, 13},
-                          Pinned{717, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
+  for (const Pinned& p : {Pinned{0, 61.000000, 537.000000, 45.000000, 537.000000, 17},
+                          Pinned{359, 53.805815, 298.298091, 63.865814, 295.514967, 11},
+                          Pinned{718, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
     const LineSegment& s = segments[p.index];
     EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
     EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
