@@ -410,7 +410,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // that joined a step or more before, not the one that joined last.
   // Left uninitialised: most regions are small.
   const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
-  const auto grow = [&](const Seed seed, std::uint8_t& seed_cell) {
+  const auto grow = [&, work = work.get(), directions = directions.data()](const Seed seed, std::uint8_t& seed_cell) {
     work[0] = {seed.x, seed.y, map.number(seed.x, seed.y, seed_cell)};
     seed_cell = 0;
     std::size_t region_size = 1;
@@ -438,7 +438,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         cell = static_cast<std::uint8_t>(cell & -static_cast<unsigned>(!joins));
       }
     }
-    return std::span<const Pixel>(work.get(), region_size);
+    return std::span<const Pixel>(work, region_size);
   };
   std::vector<LineSegment> out;
   // Most seeds were taken by a region grown from a stronger one, unpredictably: the
