@@ -54,6 +54,9 @@ void LineStereoOptions::add_to(CLI::App& cmd, bool with_range) {
   cmd.add_option("--band-height", params.band_height, "rows between matching scanlines")->capture_default_str();
   cmd.add_option("--paint-width", params.paint_width, "map pixels painted beside a matched segment")
       ->capture_default_str();
+  cmd.add_option("--max-paint-difference", params.max_paint_difference,
+                 "a pixel beside a segment is painted only where the views differ there by at most this, gray levels")
+      ->capture_default_str();
   cmd.add_option("--min-gradient", params.lines.min_gradient, "weakest edge kept, gray levels")->capture_default_str();
   cmd.add_option("--min-length", params.lines.min_length, "shortest segment kept, px")->capture_default_str();
 }

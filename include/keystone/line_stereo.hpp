@@ -80,11 +80,18 @@ struct LineStereoParams {
   double min_agreement = 0.8;
   double min_confidence = 0;
   // Map pixels painted beside a matched segment, on each side that lies on its
-  // surface, beyond the segment's own pixels.
-  int paint_width = 3;
+  // surface, beyond the segment's own pixels (those that look alike, below).
+  int paint_width = 4;
+  // A pixel beside a segment is painted only where it looks alike in both views at
+  // the match's disparity: its gray level differs from the right view's, mapped by
+  // the match's gain and bias, by at most max_paint_difference levels, the right
+  // view sampled within half a pixel (Birchfield and Tomasi's dissimilarity, which
+  // sampling cannot raise). It keeps the disparity of a bar in front of a hole out
+  // of the hole. 4 levels is about the difference two views' noise gives.
+  double max_paint_difference = 4;
   // Which sides lie on the segment's surface: a side does when the neighbouring
   // pairs on that side of the scanlines mostly lie within surface_tolerance px of
-  // its disparity; with no neighbour there, unless that side's gray levels differ
+  // its disparity (or there are none), unless that side's gray levels differ
   // between the views by occluding_margin more than the other side's. Beside an
   // occluding edge (one surface side) painting starts occluding_clearance px off
   // the line and is paint_width + 1 pixels wide.
@@ -117,6 +124,9 @@ struct LineMatch {
   double cost = 0;        // mean pair cost over those scanlines, gray levels
   double confidence = 0;  // in (0, 1]: share of the common scanlines that voted, discounted by the cost
   double agreement = 0;   // correlation of the pixels across the segment between the views, in [-1, 1]
+  // Those pixels' least-squares map from the right view's gray levels to the left's:
+  // left = gain * right + bias.
+  double gain = 1, bias = 0;
   // Whether the pixels west (smaller x) and east of the segment lie on its
   // surface; at an occluding edge only the foreground side does.
   bool west_surface = true, east_surface = true;

@@ -27,6 +27,7 @@ void LineStereoParams::validate() const {
   require(occlusion_cost > 0, "line stereo: occlusion_cost must be positive");
   require(min_votes >= 1, "line stereo: min_votes must be at least 1");
   require(paint_width >= 0, "line stereo: paint_width must be non-negative");
+  require(max_paint_difference >= 0, "line stereo: max_paint_difference must be non-negative");
   require(verify_radius >= 1 && min_agreement >= -1 && min_agreement <= 1,
           "line stereo: verify_radius must be at least 1 and min_agreement in [-1, 1]");
   require(min_confidence >= 0 && min_confidence <= 1, "line stereo: min_confidence must be in [0, 1]");
@@ -410,12 +411,13 @@ std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const
     m.cost = mean_cost;
     m.confidence = std::min(1.0, static_cast<double>(t.votes) / scanlines) * (1 - mean_cost / (2 * p.occlusion_cost));
     // A side lies on the segment's surface when the scanlines' neighbouring pairs on
-    // that side mostly continue at its disparity; without neighbours, unless the
+    // that side mostly continue at its disparity (or there are none), unless the
     // side's gray levels disagree between the views while the other side's agree
-    // (the background moved behind an occluding edge).
+    // (the background moved behind an occluding edge; neighbours at the same
+    // disparity on both sides of a hole would not tell).
     const double west = t.west / t.votes, east = t.east / t.votes;
-    m.west_surface = t.west_seen > 0 ? 2 * t.west_same > t.west_seen : west <= east + p.occluding_margin;
-    m.east_surface = t.east_seen > 0 ? 2 * t.east_same > t.east_seen : east <= west + p.occluding_margin;
+    m.west_surface = (t.west_seen > 0 ? 2 * t.west_same > t.west_seen : true) && west <= east + p.occluding_margin;
+    m.east_surface = (t.east_seen > 0 ? 2 * t.east_same > t.east_seen : true) && east <= west + p.occluding_margin;
     out.push_back(m);
   }
   return out;
@@ -434,10 +436,11 @@ float sample(ImageView<const Gray8> image, double x, double y) {
 
 // How well the pixels across a matched segment agree between the views at the
 // match's disparity: the zero-mean normalised correlation of the left pixels
-// within verify_radius columns of the line (on its surface sides only) with the right pixels the disparity points at. Insensitive to
-// gain and offset between the cameras.
-double agreement(const LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageView<const Gray8> right,
-                 const VerticalOffset& offset, const LineStereoParams& p) {
+// within verify_radius columns of the line (on its surface sides only) with the
+// right pixels the disparity points at, insensitive to gain and bias between the
+// cameras; and the gain and bias that map those right pixels onto the left ones.
+void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageView<const Gray8> right,
+            const VerticalOffset& offset, const LineStereoParams& p) {
   const int from = m.west_surface ? -p.verify_radius : 0;
   const int to = m.east_surface ? p.verify_radius : 0;
   const double span = m.left_bottom.y - m.left_top.y;
@@ -458,16 +461,36 @@ double agreement(const LineMatch& m, const RowLine& a, ImageView<const Gray8> le
       ++n;
     }
   }
-  if (n < 4) return 0;
-  const double vl = sll - sl * sl / n, vr = srr - sr * sr / n;
-  return vl > 0 && vr > 0 ? (slr - sl * sr / n) / std::sqrt(vl * vr) : 0.0;
+  m.agreement = 0, m.gain = 1, m.bias = 0;
+  if (n < 4) return;
+  const double vl = sll - sl * sl / n, vr = srr - sr * sr / n, c = slr - sl * sr / n;
+  if (vl > 0 && vr > 0) m.agreement = c / std::sqrt(vl * vr);
+  if (vr > 0) m.gain = c / vr;
+  m.bias = (sl - m.gain * sr) / n;
+}
+
+// Whether left pixel (x, y) looks alike in the right view at disparity d, the right
+// view mapped by the match's gain and bias: Birchfield and Tomasi's dissimilarity
+// against the right row between xr - 1/2 and xr + 1/2. Outside the right view: yes.
+bool looks_alike(const LineMatch& m, int x, int y, double d, ImageView<const Gray8> left,
+                 ImageView<const Gray8> right, const VerticalOffset& offset, double max_difference) {
+  const double xr = x - d, yr = y - offset.at(xr);
+  if (xr - 0.5 < 0 || xr + 1.5 >= right.width() || yr < 0 || yr + 1 >= right.height()) return true;
+  const double centre = m.gain * sample(right, xr, yr) + m.bias;
+  const double west = 0.5 * (centre + m.gain * sample(right, xr - 0.5, yr) + m.bias);
+  const double east = 0.5 * (centre + m.gain * sample(right, xr + 0.5, yr) + m.bias);
+  const double low = std::min({centre, west, east}), high = std::max({centre, west, east});
+  const double l = left(x, y);
+  return std::max({0.0, l - high, low - l}) <= max_difference;
 }
 
 // Disparity along each matched segment and paint_width pixels on each side that
 // lies on its surface. Beside an occluding edge the edge pixels belong to both
 // surfaces: only the surface side is painted, from occluding_clearance px off the
 // line. Where two matches cover a pixel the more confident one wins.
-void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& left, const LineStereoParams& p,
+// Pixels beside the line are painted only where they look alike in both views.
+void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& left, ImageView<const Gray8> left_image,
+           ImageView<const Gray8> right_image, const VerticalOffset& offset, const LineStereoParams& p,
            Image<GrayF>& disparity, Image<GrayF>& confidence) {
   const int w = disparity.width(), h = disparity.height();
   for (const LineMatch& m : matches) {
@@ -491,8 +514,11 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
         x0 = static_cast<int>(std::ceil(line_max + p.occluding_clearance));
         x1 = x0 + p.paint_width;
       }
+      const int own_first = static_cast<int>(std::lround(line_min)), own_last = static_cast<int>(std::lround(line_max));
       for (int x = std::max(0, x0); x <= std::min(w - 1, x1); ++x) {
         if (confidence(x, y) >= m.confidence) continue;
+        const bool own = x >= own_first && x <= own_last;
+        if (!own && !looks_alike(m, x, y, d, left_image, right_image, offset, p.max_paint_difference)) continue;
         confidence(x, y) = static_cast<float>(m.confidence);
         disparity(x, y) = d;
       }
@@ -537,14 +563,14 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
   result.matches = select_matches(tally(std::move(votes), params.surface_tolerance), left_lines, right_lines,
                                   result.offset, params);
   std::erase_if(result.matches, [&](LineMatch& m) {
-    m.agreement = agreement(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.offset, params);
+    verify(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.offset, params);
     return m.agreement < params.min_agreement || m.confidence < params.min_confidence;
   });
   result.timing.matching = stage.lap_ms();
 
   result.disparity = Image<GrayF>(left.width(), left.height(), std::numeric_limits<float>::infinity());
   result.confidence = Image<GrayF>(left.width(), left.height(), 0.0f);
-  paint(result.matches, left_lines, params, result.disparity, result.confidence);
+  paint(result.matches, left_lines, left, right, result.offset, params, result.disparity, result.confidence);
   result.timing.map = stage.lap_ms();
   result.timing.total = total.lap_ms();
   return result;

@@ -2,6 +2,7 @@
 // stripes at known disparities, the right view optionally shifted vertically.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -118,6 +119,47 @@ TEST(LineStereo, MatchesSlantedStripesOfTwoSurfacesAtTheirDisparities) {
   EXPECT_GE(q.within_one, 0.95 * q.estimated);
 }
 
+// Dark vertical bars 20 px wide with gaps of 6 (the foreground rectangle) in front
+// of a background of per-pixel noise, which shows through the gaps. Both edges of a
+// gap lie at the bars' disparity, and boxes of noise average alike wherever they
+// are taken: only the pixels themselves tell that a gap is not on the bars.
+Scene render_bars() {
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> noise(100, 220);
+  Image<Gray8> background(kWidth + static_cast<int>(kBackground), kHeight);
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < background.width(); ++x) background(x, y) = static_cast<Gray8>(noise(rng));
+  }
+  const auto on_bar = [](int x, int y) { return y >= kFy0 && y < kFy1 && x >= kFx0 && x < kFx1 && (x - kFx0) % 26 < 20; };
+  Scene s{Image<Gray8>(kWidth, kHeight), Image<Gray8>(kWidth, kHeight), Image<GrayF>(kWidth, kHeight)};
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      s.left(x, y) = on_bar(x, y) ? Gray8{20} : background(x, y);
+      s.truth(x, y) = static_cast<float>(on_bar(x, y) ? kForeground : kBackground);
+      const int seen = x + static_cast<int>(kForeground);
+      s.right(x, y) = on_bar(seen, y) ? Gray8{20} : background(x + static_cast<int>(kBackground), y);
+    }
+  }
+  return s;
+}
+
+TEST(LineStereo, ThePixelsBesideABarInFrontOfAGapKeepTheGapsDisparity) {
+  const Scene s = render_bars();
+  const LineStereoResult r = line_stereo(s.left, s.right, test_params());
+  int bar_disparity = 0, in_gaps = 0;
+  for (int y = kFy0; y < kFy1; ++y) {
+    for (int x = kFx0; x < kFx1; ++x) {
+      if (std::abs(r.disparity(x, y) - kForeground) > 1) continue;
+      ++bar_disparity;
+      in_gaps += s.truth(x, y) != kForeground ? 1 : 0;
+    }
+  }
+  ASSERT_GT(bar_disparity, 500);
+  EXPECT_LE(in_gaps, bar_disparity / 20);
+  const MapQuality q = quality(r, s.truth);
+  EXPECT_GE(q.within_one, 0.95 * q.estimated);
+}
+
 TEST(LineStereo, EstimatesAndToleratesAVerticalShake) {
   for (const double shake : {-3.0, 2.0, 1.0}) {
     const Scene s = render(shake);
@@ -182,6 +224,7 @@ TEST(LineStereo, RefusesImagesOfDifferentSizesAndBadParameters) {
   refused([](LineStereoParams& p) { p.min_votes = 0; });
   refused([](LineStereoParams& p) { p.side_width = 0; });
   refused([](LineStereoParams& p) { p.lines.min_length = 0; });
+  refused([](LineStereoParams& p) { p.max_paint_difference = -1; });
 }
 
 }  // namespace
