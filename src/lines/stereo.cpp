@@ -235,7 +235,6 @@ class ScanlineMatcher {
              const std::vector<LineSegment>& left_segments, const std::vector<LineSegment>& right_segments, double row,
              std::vector<Vote>& votes) {
     candidates_.clear();
-    const double cos_limit = std::cos(p_.max_angle_difference);
     std::size_t first = 0;
     for (std::size_t i = 0; i < left.size(); ++i) {
       // Right crossings sorted by x: the disparity window is a contiguous run.
@@ -243,10 +242,12 @@ class ScanlineMatcher {
       const LineSegment& a = left_segments[static_cast<std::size_t>(left[i].segment)];
       for (std::size_t j = first; j < right.size() && left[i].x - right[j].x >= p_.min_disparity; ++j) {
         const LineSegment& b = right_segments[static_cast<std::size_t>(right[j].segment)];
-        const double turn = std::cos(a.angle - b.angle);
-        if (turn < cos_limit) continue;
+        // Angles lie in (-pi, pi]: their difference, wrapped, in [0, pi].
+        const double difference = std::abs(a.angle - b.angle);
+        const double turn = std::min(difference, 2 * std::numbers::pi - difference);
+        if (turn > p_.max_angle_difference) continue;
         const double west = std::abs(left[i].west - right[j].west), east = std::abs(left[i].east - right[j].east);
-        const double degrees = std::acos(std::min(turn, 1.0)) * 180 / std::numbers::pi;
+        const double degrees = turn * 180 / std::numbers::pi;
         const double cost = std::min(west, east) + p_.other_side_weight * std::max(west, east) + p_.angle_weight * degrees;
         if (cost >= 2 * p_.occlusion_cost) continue;
         candidates_.push_back({static_cast<int>(i), static_cast<int>(j), cost - 2 * p_.occlusion_cost, cost,
