@@ -152,7 +152,7 @@ KEYSTONE_ROW_LOOP void agree_row(GradientRow above, GradientRow row, GradientRow
   for (int x = 1; x + 1 < w; ++x) {
     const float gx = cx[x], gy = cy[x], limit = min_cos * cm[x];
     const auto agrees = [&](const float* __restrict nx, const float* __restrict ny, const float* __restrict nm, int i) {
-      return limit * nm[i] < gx * nx[i] + gy * ny[i];
+      return static_cast<unsigned>(limit * nm[i] < gx * nx[i] + gy * ny[i]);
     };
     ridge[x] = static_cast<std::uint8_t>(agrees(ax, ay, am, x - 1) | agrees(ax, ay, am, x) | agrees(ax, ay, am, x + 1) |
                                          agrees(cx, cy, cm, x - 1) | agrees(cx, cy, cm, x + 1) |
