@@ -89,6 +89,9 @@ void StereoCalibration::validate(const std::string& name) const {
     require(std::isfinite(v), name + ": calibration values must be finite");
   require(fx > 0 && fy > 0, name + ": the focal length must be positive");
   require(baseline_m > 0, name + ": the baseline must be positive (the right camera right of the left one)");
+  // Depth is fx * baseline / disparity: the product must be a number too.
+  require(std::isfinite(fx * baseline_m) && std::isfinite(fy * baseline_m),
+          name + ": the focal length times the baseline is too large");
   require(width >= 0 && height >= 0 && (width == 0) == (height == 0), name + ": the image size is incomplete");
 }
 

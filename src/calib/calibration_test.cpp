@@ -132,6 +132,7 @@ TEST(Calibration, RefusesMalformedMiddleburyFiles) {
   EXPECT_TRUE(refuses(replaced(kMiddlebury, "baseline= 176.252", ""), "calib.txt: no baseline"));
   EXPECT_TRUE(refuses(replaced(kMiddlebury, "baseline= 176.252", "baseline= 17x"), "baseline: expected a finite number"));
   EXPECT_TRUE(refuses(replaced(kMiddlebury, "baseline= 176.252", "baseline= -176"), "baseline must be positive"));
+  EXPECT_TRUE(refuses(replaced(kMiddlebury, "baseline= 176.252", "baseline= 1.79e308"), "times the baseline is too large"));
   EXPECT_TRUE(refuses(replaced(kMiddlebury, "; 0 0 1 ] \n", "] \n"), "cam0: expected a camera matrix"));
   EXPECT_TRUE(refuses(replaced(kMiddlebury, "cam0=[ 1038.018", "cam0= 1038.018"), "cam0: expected a camera matrix"));
   EXPECT_TRUE(refuses(replaced(kMiddlebury, "doffs= 53.271", "doffs= 50"), "disagrees with cam1"));
