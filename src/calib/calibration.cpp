@@ -81,6 +81,7 @@ StereoCalibration StereoCalibration::for_image_size(int image_width, int image_h
   scaled.cy = (cy + 0.5) * sy - 0.5;
   scaled.width = image_width;
   scaled.height = image_height;
+  scaled.validate(name);  // scaling up may overflow what was finite
   return scaled;
 }
 
