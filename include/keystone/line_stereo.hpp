@@ -85,9 +85,10 @@ struct LineStereoParams {
   // A pixel beside a segment is painted only where it looks alike in both views at
   // the match's disparity: its gray level differs from the right view's, mapped by
   // the match's gain and bias, by at most max_paint_difference levels, the right
-  // view sampled within half a pixel (Birchfield and Tomasi's dissimilarity, which
-  // sampling cannot raise). It keeps the disparity of a bar in front of a hole out
-  // of the hole. 4 levels is about the difference two views' noise gives.
+  // view's levels taken as a range a little either side of the match point (a
+  // Birchfield-Tomasi dissimilarity, which sampling hardly raises). It keeps the
+  // disparity of a bar in front of a hole out of the hole. 4 levels is about the
+  // difference two views' noise gives.
   double max_paint_difference = 4;
   // Which sides lie on the segment's surface: a side does when the neighbouring
   // pairs on that side of the scanlines mostly lie within surface_tolerance px of

@@ -471,8 +471,9 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
 }
 
 // Whether left pixel (x, y) looks alike in the right view at disparity d, the right
-// view mapped by the match's gain and bias: Birchfield and Tomasi's dissimilarity
-// against the right row between xr - 1/2 and xr + 1/2. Outside the right view: yes.
+// view mapped by the match's gain and bias: a Birchfield-Tomasi dissimilarity, the
+// distance from the left level to the range the right row spans at xr and halfway
+// from xr to its samples at xr - 1/2 and xr + 1/2. Outside the right view: yes.
 bool looks_alike(const LineMatch& m, int x, int y, double d, ImageView<const Gray8> left,
                  ImageView<const Gray8> right, const VerticalOffset& offset, double max_difference) {
   const double xr = x - d, yr = y - offset.at(xr);
@@ -505,7 +506,8 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
       // The columns the line passes through in this row.
       const double xa = a.x_at(y - 0.5), xb = a.x_at(y + 0.5);
       const double line_min = std::min(xa, xb), line_max = std::max(xa, xb);
-      int x0 = static_cast<int>(std::lround(line_min)), x1 = static_cast<int>(std::lround(line_max));
+      const int own_first = static_cast<int>(std::lround(line_min)), own_last = static_cast<int>(std::lround(line_max));
+      int x0 = own_first, x1 = own_last;
       if (m.west_surface && m.east_surface) {
         x0 -= p.paint_width, x1 += p.paint_width;
       } else if (m.west_surface) {
@@ -515,7 +517,6 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
         x0 = static_cast<int>(std::ceil(line_max + p.occluding_clearance));
         x1 = x0 + p.paint_width;
       }
-      const int own_first = static_cast<int>(std::lround(line_min)), own_last = static_cast<int>(std::lround(line_max));
       for (int x = std::max(0, x0); x <= std::min(w - 1, x1); ++x) {
         if (confidence(x, y) >= m.confidence) continue;
         const bool own = x >= own_first && x <= own_last;
