@@ -11,6 +11,7 @@
 #include "keystone/error.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/timing.hpp"
+#include "core/row_loop.hpp"
 
 namespace keystone {
 
@@ -26,15 +27,7 @@ void LineParams::validate() const {
 
 namespace {
 
-// The per-row loops of stages 2 and 3 vectorise; on x86-64 they are also built
-// for AVX2 and picked at run time. Without FMA, so both round alike. Not under
-// ThreadSanitizer: the clones' ifunc resolver runs while the program is being
-// relocated, before TSan's runtime is up, and crashes it.
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
-#define KEYSTONE_ROW_LOOP __attribute__((target_clones("avx2", "default")))
-#else
-#define KEYSTONE_ROW_LOOP
-#endif
+// The per-row loops of stages 2 and 3 vectorise (KEYSTONE_ROW_LOOP, core/row_loop.hpp).
 
 // Stages 1 to 3 run down the image in bands of rows, keeping only the rows their
 // stencils need in rings of rows that stay in cache, instead of full-size tables.

@@ -1,7 +1,11 @@
+#include <algorithm>
+#include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "keystone/error.hpp"
 #include "keystone/preprocess.hpp"
+#include "core/row_loop.hpp"
 
 namespace keystone {
 
@@ -12,74 +16,80 @@ void BlurParams::validate() const {
 
 namespace {
 
-// Divides a box sum of n samples by n with one multiply and shift (exact to
-// within one level, and vectorisable, unlike integer division by a variable).
-struct Reciprocal {
-  std::uint32_t mul, round;
-  static constexpr int kShift = 16;
-  explicit Reciprocal(int n)
-      : mul(static_cast<std::uint32_t>(((1u << kShift) + static_cast<unsigned>(n) / 2) / static_cast<unsigned>(n))),
-        round(1u << (kShift - 1)) {}
-  std::uint8_t operator()(std::uint32_t sum) const { return static_cast<std::uint8_t>((sum * mul + round) >> kShift); }
-};
+// A box sum of n samples divided by n with one multiply and shift,
+// (sum * factor + 2^15) >> 16 (exact to within one level, and vectorisable, unlike
+// integer division by a variable). Sums and factor fit 16 bits (n = 2r + 1 is
+// 3..129), so the product is taken as its high half plus the top bit of its low
+// half: two 16-bit multiplies, no 32-bit lanes.
+std::uint16_t reciprocal(int n) {
+  return static_cast<std::uint16_t>((65536u + static_cast<unsigned>(n) / 2) / static_cast<unsigned>(n));
+}
 
-// One box pass in place over rows of `samples` interleaved 8-bit values with C
-// channels, borders replicated. Vertical: a row of column sums slid down the image
-// (vectorised across the row). Horizontal: a running sum per channel over a row
-// padded with copies of its end pixels, so the inner loop has no branches.
-template <int C>
-void box_pass(std::uint8_t* data, int width, int height, int r, std::vector<std::uint32_t>& sums,
-              std::vector<std::uint8_t>& tmp, std::vector<std::uint8_t>& padded) {
-  const Reciprocal divide(2 * r + 1);
-  const std::size_t len = static_cast<std::size_t>(width) * C;
-  tmp.assign(data, data + len * static_cast<std::size_t>(height));
-  auto row = [&](int y) { return tmp.data() + static_cast<std::size_t>(std::clamp(y, 0, height - 1)) * len; };
-  sums.assign(len, 0);
-  for (int y = -r; y <= r; ++y) {
-    const std::uint8_t* in = row(y);
-    for (std::size_t i = 0; i < len; ++i) sums[i] += in[i];
+// Row loops over restrict pointers, so that each one vectorises (core/row_loop.hpp).
+KEYSTONE_ROW_LOOP void add_row(std::uint16_t* __restrict sums, const std::uint8_t* __restrict in, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) sums[i] = static_cast<std::uint16_t>(sums[i] + in[i]);
+}
+KEYSTONE_ROW_LOOP void slide_row(std::uint16_t* __restrict sums, const std::uint8_t* __restrict add, const std::uint8_t* __restrict sub,
+               std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) sums[i] = static_cast<std::uint16_t>(sums[i] + add[i] - sub[i]);
+}
+KEYSTONE_ROW_LOOP void divide_row(const std::uint16_t* __restrict sums, std::uint8_t* __restrict out, std::size_t n,
+                std::uint16_t factor) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto high = static_cast<std::uint16_t>((std::uint32_t{sums[i]} * factor) >> 16);
+    const auto low = static_cast<std::uint16_t>(sums[i] * factor);
+    out[i] = static_cast<std::uint8_t>(high + (low >> 15));
   }
-  for (int y = 0; y < height; ++y) {
-    std::uint8_t* out = data + static_cast<std::size_t>(y) * len;
-    for (std::size_t i = 0; i < len; ++i) out[i] = divide(sums[i]);
-    const std::uint8_t* add = row(y + r + 1);
-    const std::uint8_t* sub = row(y - r);
-    for (std::size_t i = 0; i < len; ++i) sums[i] += static_cast<std::uint32_t>(add[i]) - sub[i];
-  }
+}
 
+// One box pass from `src` to `dst` over rows of interleaved 8-bit samples with C
+// channels, borders replicated, a row at a time: vertically, a row of column sums
+// slid down the image; horizontally, the 2r + 1 taps of that row summed directly,
+// one tap at a time across the row, over a copy padded with its end pixels (a
+// running sum along the row would chain each sample to the one before; at the
+// small radii the pipeline uses the taps are several times faster). Each
+// direction rounds to the nearest level, as two separate passes would.
+// At most 129 taps of 255: every box sum fits 16 bits.
+template <typename T, int C>
+void box_pass(ImageView<const T> src, ImageView<T> dst, int r, std::vector<std::uint16_t>& column_sums,
+              std::vector<std::uint16_t>& row_sums, std::vector<std::uint8_t>& padded) {
+  const int height = src.height();
+  const std::size_t len = static_cast<std::size_t>(src.width()) * C;
+  const std::uint16_t divide = reciprocal(2 * r + 1);
+  auto row = [&](int y) { return reinterpret_cast<const std::uint8_t*>(src.row(std::clamp(y, 0, height - 1))); };
+  column_sums.assign(len, 0);
+  for (int y = -r; y <= r; ++y) add_row(column_sums.data(), row(y), len);
   const std::size_t pad = static_cast<std::size_t>(r + 1) * C;
   padded.resize(len + 2 * pad);
+  row_sums.resize(len);
+  std::uint8_t* const line = padded.data() + pad;
   for (int y = 0; y < height; ++y) {
-    std::uint8_t* line = data + static_cast<std::size_t>(y) * len;
+    divide_row(column_sums.data(), line, len, divide);
     for (std::size_t i = 0; i < pad; ++i) {
       padded[i] = line[i % C];
-      padded[pad + len + i] = line[len - C + i % C];
+      line[len + i] = line[len - C + i % C];
     }
-    std::copy(line, line + len, padded.begin() + static_cast<std::ptrdiff_t>(pad));
-    const std::uint8_t* in = padded.data() + pad;
-    std::uint32_t s[C] = {};
-    for (int d = -r; d <= r; ++d) {
-      for (int c = 0; c < C; ++c) s[c] += in[d * C + c];
-    }
-    for (std::size_t i = 0; i < len; i += C) {
-      for (int c = 0; c < C; ++c) {
-        line[i + c] = divide(s[c]);
-        s[c] += static_cast<std::uint32_t>(in[i + static_cast<std::size_t>((r + 1) * C + c)]) -
-                in[static_cast<std::ptrdiff_t>(i) - r * C + c];
-      }
-    }
+    std::fill(row_sums.begin(), row_sums.end(), std::uint16_t{0});
+    for (int d = -r; d <= r; ++d) add_row(row_sums.data(), line + d * C, len);
+    divide_row(row_sums.data(), reinterpret_cast<std::uint8_t*>(dst.row(y)), len, divide);
+    slide_row(column_sums.data(), row(y + r + 1), row(y - r), len);
   }
 }
 
 template <typename T, int C>
 Image<T> blur(ImageView<const T> image, const BlurParams& params) {
   params.validate();
-  Image<T> out(image);
-  if (params.radius == 0 || out.empty()) return out;
-  std::vector<std::uint32_t> sums;
-  std::vector<std::uint8_t> tmp, padded;
-  auto* data = reinterpret_cast<std::uint8_t*>(out.data());
-  for (int p = 0; p < params.passes; ++p) box_pass<C>(data, out.width(), out.height(), params.radius, sums, tmp, padded);
+  if (params.radius == 0 || image.empty()) return Image<T>(image);
+  // Passes alternate between two images; the first reads the input in place.
+  Image<T> out(image.width(), image.height()), other;
+  std::vector<std::uint16_t> column_sums, row_sums;
+  std::vector<std::uint8_t> padded;
+  box_pass<T, C>(image, out, params.radius, column_sums, row_sums, padded);
+  for (int p = 1; p < params.passes; ++p) {
+    if (other.empty()) other = Image<T>(image.width(), image.height());
+    box_pass<T, C>(out, other, params.radius, column_sums, row_sums, padded);
+    std::swap(out, other);
+  }
   return out;
 }
 

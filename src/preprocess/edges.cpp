@@ -1,9 +1,11 @@
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <vector>
 
 #include "keystone/error.hpp"
 #include "keystone/preprocess.hpp"
+#include "core/row_loop.hpp"
 
 namespace keystone {
 
@@ -34,6 +36,37 @@ bool is_local_maximum(const Image<std::uint16_t>& s, const Image<Gradient>& g, i
   return v >= at(x + dx, y + dy) && v > at(x - dx, y - dy);
 }
 
+// Row loops over restrict pointers, so that each one vectorises (core/row_loop.hpp).
+
+// Sobel on interleaved r, g, b samples: a channel's horizontal neighbours sit 3
+// samples away. `up`, `mid` and `down` point at sample 0 of rows padded by one
+// replicated pixel on each side.
+KEYSTONE_ROW_LOOP void sobel_row(const std::uint8_t* __restrict up, const std::uint8_t* __restrict mid,
+                                 const std::uint8_t* __restrict down, std::int16_t* __restrict gx,
+                                 std::int16_t* __restrict gy, std::int16_t* __restrict magnitude, std::size_t len) {
+  for (std::size_t i = 0; i < len; ++i) {
+    const int dx = (up[i + 3] + 2 * mid[i + 3] + down[i + 3]) - (up[i - 3] + 2 * mid[i - 3] + down[i - 3]);
+    const int dy = (down[i - 3] + 2 * down[i] + down[i + 3]) - (up[i - 3] + 2 * up[i] + up[i + 3]);
+    gx[i] = static_cast<std::int16_t>(dx);
+    gy[i] = static_cast<std::int16_t>(dy);
+    magnitude[i] = static_cast<std::int16_t>(std::abs(dx) + std::abs(dy));
+  }
+}
+
+// A pixel's strength: the largest magnitude of its three channels.
+KEYSTONE_ROW_LOOP void strongest_row(const std::int16_t* __restrict magnitude, std::uint16_t* __restrict strength,
+                                     int w) {
+  for (int x = 0; x < w; ++x) {
+    const std::int16_t* m = magnitude + static_cast<std::ptrdiff_t>(x) * 3;
+    strength[x] = static_cast<std::uint16_t>(std::max(m[0], std::max(m[1], m[2])));
+  }
+}
+
+KEYSTONE_ROW_LOOP void threshold_row(const std::uint16_t* __restrict strength, Gray8* __restrict barrier, int w,
+                                     int threshold) {
+  for (int x = 0; x < w; ++x) barrier[x] = strength[x] >= threshold ? 255 : 0;
+}
+
 }  // namespace
 
 EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
@@ -44,8 +77,8 @@ EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
   const bool nms = params.non_maximum_suppression;
   Image<Gradient> strongest(nms ? w : 0, nms ? h : 0);
   // Rows are treated as flat arrays of r, g, b samples padded by one replicated
-  // pixel on each side, so a channel's horizontal neighbours sit 3 samples away
-  // and the Sobel loop runs branch-free over all channels at once (vectorised).
+  // pixel on each side, so that the Sobel loop runs branch-free over all channels
+  // at once.
   const std::size_t len = static_cast<std::size_t>(w) * 3;
   std::vector<std::uint8_t> rows(3 * (len + 6));
   std::vector<std::int16_t> gx(len), gy(len), magnitude(len);
@@ -61,18 +94,9 @@ EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
     const std::uint8_t* up = rows.data() + 3;
     const std::uint8_t* mid = up + len + 6;
     const std::uint8_t* down = mid + len + 6;
-    for (std::size_t i = 0; i < len; ++i) {
-      const int dx = (up[i + 3] + 2 * mid[i + 3] + down[i + 3]) - (up[i - 3] + 2 * mid[i - 3] + down[i - 3]);
-      const int dy = (down[i - 3] + 2 * down[i] + down[i + 3]) - (up[i - 3] + 2 * up[i] + up[i + 3]);
-      gx[i] = static_cast<std::int16_t>(dx);
-      gy[i] = static_cast<std::int16_t>(dy);
-      magnitude[i] = static_cast<std::int16_t>(std::abs(dx) + std::abs(dy));
-    }
-    std::uint16_t* strength = out.strength.row(y);
-    for (int x = 0; x < w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(x) * 3;
-      strength[x] = static_cast<std::uint16_t>(std::max({magnitude[i], magnitude[i + 1], magnitude[i + 2]}));
-    }
+    sobel_row(up, mid, down, gx.data(), gy.data(), magnitude.data(), len);
+    strongest_row(magnitude.data(), out.strength.row(y), w);
+    if (!nms) threshold_row(out.strength.row(y), out.barrier.row(y), w, params.threshold);
     if (nms) {
       for (int x = 0; x < w; ++x) {
         std::size_t i = static_cast<std::size_t>(x) * 3;
@@ -82,11 +106,11 @@ EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
       }
     }
   }
-  for (int y = 0; y < h; ++y) {
+  for (int y = 0; nms && y < h; ++y) {
     const std::uint16_t* strength = out.strength.row(y);
     Gray8* barrier = out.barrier.row(y);
     for (int x = 0; x < w; ++x) {
-      const bool edge = strength[x] >= params.threshold && (!nms || is_local_maximum(out.strength, strongest, x, y));
+      const bool edge = strength[x] >= params.threshold && is_local_maximum(out.strength, strongest, x, y);
       barrier[x] = edge ? 255 : 0;
     }
   }

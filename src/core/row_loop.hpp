@@ -1,0 +1,16 @@
+// KEYSTONE_ROW_LOOP marks a function holding one vectorised loop over an image row.
+// On x86-64 such a function is also built for AVX2 and picked at run time, which
+// doubles the lanes of the baseline SSE2 build. Without FMA, so both clones round
+// alike. Not under ThreadSanitizer: the clones' ifunc resolver runs while the
+// program is being relocated, before TSan's runtime is up, and crashes it.
+//
+// A clone is never inlined, which is also what keeps GCC's vectoriser on the loop
+// as written: inlined into a larger function, a 16-bit multiply-high can lose its
+// pattern and fall back to 32-bit lanes.
+#pragma once
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
+#define KEYSTONE_ROW_LOOP __attribute__((target_clones("avx2", "default")))
+#else
+#define KEYSTONE_ROW_LOOP [[gnu::noinline]]
+#endif
