@@ -55,7 +55,7 @@ Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorre
 
 // ---- Stage 2: blur --------------------------------------------------------------
 //
-// Repeated separable box filters (running sums, cost independent of the radius);
+// Repeated separable box filters (running column sums, the taps of each row summed);
 // p passes of radius r approximate a Gaussian of sigma = sqrt(p r (r + 1) / 3).
 // Borders replicate the edge pixel.
 struct BlurParams {
