@@ -29,12 +29,12 @@ std::uint16_t reciprocal(int n) {
 KEYSTONE_ROW_LOOP void add_row(std::uint16_t* __restrict sums, const std::uint8_t* __restrict in, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) sums[i] = static_cast<std::uint16_t>(sums[i] + in[i]);
 }
-KEYSTONE_ROW_LOOP void slide_row(std::uint16_t* __restrict sums, const std::uint8_t* __restrict add, const std::uint8_t* __restrict sub,
-               std::size_t n) {
+KEYSTONE_ROW_LOOP void slide_row(std::uint16_t* __restrict sums, const std::uint8_t* __restrict add,
+                                 const std::uint8_t* __restrict sub, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) sums[i] = static_cast<std::uint16_t>(sums[i] + add[i] - sub[i]);
 }
 KEYSTONE_ROW_LOOP void divide_row(const std::uint16_t* __restrict sums, std::uint8_t* __restrict out, std::size_t n,
-                std::uint16_t factor) {
+                                  std::uint16_t factor) {
   for (std::size_t i = 0; i < n; ++i) {
     const auto high = static_cast<std::uint16_t>((std::uint32_t{sums[i]} * factor) >> 16);
     const auto low = static_cast<std::uint16_t>(sums[i] * factor);

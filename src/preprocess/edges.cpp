@@ -96,8 +96,9 @@ EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
     const std::uint8_t* down = mid + len + 6;
     sobel_row(up, mid, down, gx.data(), gy.data(), magnitude.data(), len);
     strongest_row(magnitude.data(), out.strength.row(y), w);
-    if (!nms) threshold_row(out.strength.row(y), out.barrier.row(y), w, params.threshold);
-    if (nms) {
+    if (!nms) {
+      threshold_row(out.strength.row(y), out.barrier.row(y), w, params.threshold);
+    } else {  // keep each pixel's strongest gradient for the suppression below
       for (int x = 0; x < w; ++x) {
         std::size_t i = static_cast<std::size_t>(x) * 3;
         if (magnitude[i + 1] > magnitude[i]) i = static_cast<std::size_t>(x) * 3 + 1;
@@ -106,6 +107,7 @@ EdgeMap detect_edges(ImageView<const Rgb8> image, const EdgeParams& params) {
       }
     }
   }
+  // Suppression needs the strengths of the row below, so it runs once all are known.
   for (int y = 0; nms && y < h; ++y) {
     const std::uint16_t* strength = out.strength.row(y);
     Gray8* barrier = out.barrier.row(y);
