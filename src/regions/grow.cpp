@@ -125,19 +125,31 @@ class Grower {
     auto reserve = [&](std::size_t more) {
       if (stack_.size() < depth + more) stack_.resize(2 * (depth + more));
     };
-    // Pushes the first pixel of each run of row y within x0..x1 that the region
-    // takes now.
+    // Pushes the first pixel of each run in rows y - 1 and y + 1 within x0..x1 that
+    // the region takes now: those of the row above, then those of the row below
+    // (gathered aside meanwhile), as one loop over both rows would. One loop, not
+    // two, since every loop's end is a mispredicted branch. The frame rows make
+    // the rows outside the image take nothing.
     auto push_runs = [&](int y, int x0, int x1) {
-      reserve(static_cast<std::size_t>(x1 - x0) + 1);
+      const auto n = static_cast<std::size_t>(x1 - x0) + 1;
+      reserve(2 * n);
+      if (below_.size() < n) below_.resize(n);
       Pixel* const stack = stack_.data();
-      const std::size_t base = index(0, y);
-      bool in_run = false;
+      Pixel* const below = below_.data();
+      std::size_t below_count = 0;
+      const std::size_t up = index(0, y - 1), down = index(0, y + 1);
+      bool in_up = false, in_down = false;
       for (int x = x0; x <= x1; ++x) {
-        const bool taken = takes(base + static_cast<std::size_t>(x));
-        stack[depth] = {x, y};
-        depth += static_cast<std::size_t>(taken & !in_run);
-        in_run = taken;
+        const bool taken_up = takes(up + static_cast<std::size_t>(x));
+        const bool taken_down = takes(down + static_cast<std::size_t>(x));
+        stack[depth] = {x, y - 1};
+        depth += static_cast<std::size_t>(taken_up & !in_up);
+        below[below_count] = {x, y + 1};
+        below_count += static_cast<std::size_t>(taken_down & !in_down);
+        in_up = taken_up, in_down = taken_down;
       }
+      std::copy(below, below + below_count, stack + depth);
+      depth += below_count;
     };
     reserve(1);
     stack_[depth++] = {seed_x, seed_y};
@@ -160,8 +172,7 @@ class Grower {
         row_x0[y] = std::min(row_x0[y], x0), row_x1[y] = std::max(row_x1[y], x1);
       }
       x_min = std::min(x_min, x0), x_max = std::max(x_max, x1);
-      if (y > 0) push_runs(y - 1, x0, x1);
-      if (y + 1 < height_) push_runs(y + 1, x0, x1);
+      push_runs(y, x0, x1);
     }
     count_ = static_cast<int>(test.count());
     for (std::size_t c = 0; c < 3; ++c) sum_[c] = test.sum(c);
@@ -211,7 +222,7 @@ class Grower {
   int height_;
   std::vector<std::int32_t> initial_, labels_;
   std::vector<PackedColor> colors_;
-  std::vector<Pixel> stack_;
+  std::vector<Pixel> stack_, below_;
   std::vector<int> row_x0_, row_x1_;  // per image row, valid inside the current bounds
   // The region just grown.
   std::int64_t sum_[3] = {0, 0, 0};
