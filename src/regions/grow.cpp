@@ -67,7 +67,7 @@ class Grower {
  public:
   // Prepares the framed buffers once per image; start() then begins each segmentation.
   Grower(ImageView<const Rgb8> image, ImageView<const Gray8> barrier)
-      : stride_(image.width() + 2), height_(image.height()),
+      : stride_(image.width() + 2),
         initial_(static_cast<std::size_t>(stride_) * static_cast<std::size_t>(image.height() + 2), kNoRegion),
         colors_(initial_.size()), row_x0_(static_cast<std::size_t>(image.height())),
         row_x1_(static_cast<std::size_t>(image.height())) {
@@ -219,7 +219,6 @@ class Grower {
   };
   int threshold_ = 0;
   int stride_;
-  int height_;
   std::vector<std::int32_t> initial_, labels_;
   std::vector<PackedColor> colors_;
   std::vector<Pixel> stack_, below_;
