@@ -73,7 +73,23 @@ class CornerHull {
     collect(rows);
     // The points are distinct and within half a turn of the pivot, so the order is
     // total and any sort gives the one graham_scan() sorts into.
-    std::sort(points_.begin() + 1, points_.end(), AngularOrder{});
+    // collect() lists them along the region's outline, counter-clockwise, which
+    // is the angular order wherever the outline is convex: an insertion sort has
+    // little left to do. A deeply concave outline could make it quadratic, so past
+    // a few moves per point the rest is left to std::sort.
+    const std::size_t budget = 4 * points_.size();
+    std::size_t moves = 0;
+    for (auto i = points_.begin() + 2; i < points_.end(); ++i) {
+      const CornerOffset p = *i;
+      auto j = i;
+      for (; j - 1 > points_.begin() && AngularOrder{}(p, *(j - 1)); --j) *j = *(j - 1);
+      *j = p;
+      moves += static_cast<std::size_t>(i - j);
+      if (moves > budget) {
+        std::sort(points_.begin() + 1, points_.end(), AngularOrder{});
+        break;
+      }
+    }
     scan_sorted(points_, scan_);
     // The pivot sits on half-integers and the offsets are small integers: the
     // corners come back exactly.

@@ -388,5 +388,52 @@ TEST(SimplifyRegions, EveryHullIsValidAndContainsItsPixelsAndCentroid) {
   }
 }
 
+TEST(SimplifyRegions, ConcaveOutlinesGiveExactlyGrahamScanOfAllCorners) {
+  // Large ragged regions (a random field smoothed and cut at one level): their
+  // outlines turn back and forth, so the corner candidates come far from angular
+  // order and the sort has real work. The hull must still be exactly the one
+  // graham_scan() finds over every pixel corner.
+  std::mt19937 rng(11u);
+  const int w = 160, h = 120;
+  std::vector<double> field(static_cast<std::size_t>(w * h));
+  for (double& v : field) v = static_cast<double>(rng() % 1000);
+  for (int pass = 0; pass < 6; ++pass) {
+    std::vector<double> next(field.size());
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        double sum = 0;
+        for (int d = -2; d <= 2; ++d) {
+          sum += field[static_cast<std::size_t>(y * w + std::clamp(x + d, 0, w - 1))] +
+                 field[static_cast<std::size_t>(std::clamp(y + d, 0, h - 1) * w + x)];
+        }
+        next[static_cast<std::size_t>(y * w + x)] = sum / 10;
+      }
+    }
+    field.swap(next);
+  }
+  Image<Rgb8> img(w, h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      img(x, y) = field[static_cast<std::size_t>(y * w + x)] > 500 ? Rgb8{250, 0, 0} : Rgb8{0, 0, 250};
+    }
+  }
+  const Segmentation seg = segment(img);
+  std::vector<std::vector<Point2>> corners(seg.regions.size());
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (double dx : {-0.5, 0.5}) {
+        for (double dy : {-0.5, 0.5}) corners[static_cast<std::size_t>(seg.labels(x, y))].push_back({x + dx, y + dy});
+      }
+    }
+  }
+  std::size_t large = 0;
+  for (std::size_t i = 0; i < seg.regions.size(); ++i) {
+    SCOPED_TRACE(i);
+    large += seg.regions[i].rows.size() >= 20;
+    EXPECT_EQ(seg.regions[i].hull, graham_scan(corners[i]));
+  }
+  EXPECT_GE(large, 5u);
+}
+
 }  // namespace
 }  // namespace keystone
