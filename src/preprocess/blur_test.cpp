@@ -176,7 +176,7 @@ TEST(BoxBlur, SupportNeverExceedsPassesTimesRadius) {
 }
 
 TEST(BoxBlur, MatchesANaiveReference) {
-  for (auto [radius, passes] : {std::pair{1, 1}, {1, 3}, {2, 2}, {4, 1}, {7, 3}, {20, 2}}) {
+  for (auto [radius, passes] : {std::pair{1, 1}, {1, 3}, {2, 2}, {4, 1}, {7, 3}, {20, 2}, {64, 2}}) {
     SCOPED_TRACE(testing::Message() << "radius " << radius << " passes " << passes);
     // Narrow images too: the radius may exceed the image size.
     for (auto [w, h] : {std::pair{33, 21}, {5, 3}, {1, 9}}) {
@@ -190,6 +190,31 @@ TEST(BoxBlur, MatchesANaiveReference) {
       }
     }
   }
+}
+
+TEST(BoxBlur, SixteenBitSumsHoldTheLargestBox) {
+  // The largest box, 129 taps of 255, sums to 32895: past a signed 16-bit range,
+  // within an unsigned one. White stays white, and a white half stays a ramp
+  // from black to white across the border.
+  const Image<Gray8> white(300, 200, 255);
+  const Image<Gray8> out = box_blur(white, {64, 4});
+  for (int y = 0; y < 200; ++y) {
+    for (int x = 0; x < 300; ++x) ASSERT_EQ(out(x, y), 255) << x << "," << y;
+  }
+  Image<Gray8> half(300, 200, 0);
+  for (int y = 0; y < 200; ++y) {
+    for (int x = 150; x < 300; ++x) half(x, y) = 255;
+  }
+  const Image<Gray8> ramp = box_blur(half, {64, 1});
+  const Image<Gray8> ref = reference_blur(half, 64, 1);
+  for (int x = 0; x < 300; ++x) {
+    ASSERT_LE(std::abs(int(ramp(x, 100)) - int(ref(x, 100))), 1) << x;
+    if (x > 0) {
+      ASSERT_GE(ramp(x, 100), ramp(x - 1, 100)) << x;
+    }
+  }
+  EXPECT_EQ(ramp(0, 100), 0);
+  EXPECT_EQ(ramp(299, 100), 255);
 }
 
 TEST(BoxBlur, GrayAndRgbAgreeChannelWise) {
