@@ -425,7 +425,7 @@ std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const
 }
 
 // Bilinear sample; (x, y) must lie inside the image with a pixel to spare.
-float sample(ImageView<const Gray8> image, double x, double y) {
+[[gnu::always_inline]] inline float sample(ImageView<const Gray8> image, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   const auto fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
   const Gray8* r0 = image.row(y0);
