@@ -55,8 +55,10 @@ Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorre
 
 // ---- Stage 2: blur --------------------------------------------------------------
 //
-// Repeated separable box filters (running column sums, the taps of each row summed);
-// p passes of radius r approximate a Gaussian of sigma = sqrt(p r (r + 1) / 3).
+// Repeated separable box filters: running column sums down the image; across each
+// row the taps summed up to radius 5, running sums beyond, so the cost stops
+// growing with the radius there. p passes of radius r approximate a Gaussian of
+// sigma = sqrt(p r (r + 1) / 3).
 // Borders replicate the edge pixel.
 struct BlurParams {
   int radius = 1;  // box half-width in pixels; 0 disables the stage

@@ -7,9 +7,21 @@
 // A clone is never inlined, which is also what keeps GCC's vectoriser on the loop
 // as written: inlined into a larger function, a 16-bit multiply-high can lose its
 // pattern and fall back to 32-bit lanes.
+//
+// Clang makes the clones' resolvers global symbols even in an anonymous
+// namespace: row loops keep names of their own across files.
 #pragma once
 
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
+// GCC says ThreadSanitizer with __SANITIZE_THREAD__, clang with __has_feature.
+#if defined(__SANITIZE_THREAD__)
+#define KEYSTONE_THREAD_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define KEYSTONE_THREAD_SANITIZER 1
+#endif
+#endif
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(KEYSTONE_THREAD_SANITIZER)
 #define KEYSTONE_ROW_LOOP __attribute__((target_clones("avx2", "default")))
 #else
 #define KEYSTONE_ROW_LOOP [[gnu::noinline]]

@@ -42,17 +42,37 @@ KEYSTONE_ROW_LOOP void divide_row(const std::uint16_t* __restrict sums, std::uin
   }
 }
 
+// Up to this radius a row's box sums are summed tap by tap, one tap at a time
+// across the row, which vectorises; beyond it, taken as differences of the row's
+// running sums, which chain each sample to the one before but cost the same at any
+// radius. The taps are twice as fast at radius 1 and break even near 6.
+constexpr int kMaxTapRadius = 5;
+
+// The box sums of `line` (C interleaved channels, r + 1 pixels of padding each
+// side) from its running sums: sums[i] = run[i + (r + 1) C] - run[i - r C], with
+// run[j] the sum of the samples of j's channel before j.
+template <int C>
+void running_box_sums(const std::uint8_t* line, std::size_t len, int r, std::vector<std::uint32_t>& run,
+                      std::uint16_t* sums) {
+  const std::size_t pad = static_cast<std::size_t>(r + 1) * C;
+  const std::uint8_t* const padded = line - pad;
+  run.resize(len + 2 * pad + C);
+  for (std::size_t j = 0; j < C; ++j) run[j] = 0;
+  for (std::size_t j = 0; j < len + 2 * pad; ++j) run[j + C] = run[j] + padded[j];
+  for (std::size_t i = 0; i < len; ++i) {
+    sums[i] = static_cast<std::uint16_t>(run[pad + i + pad] - run[pad + i - pad + C]);
+  }
+}
+
 // One box pass from `src` to `dst` over rows of interleaved 8-bit samples with C
 // channels, borders replicated, a row at a time: vertically, a row of column sums
-// slid down the image; horizontally, the 2r + 1 taps of that row summed directly,
-// one tap at a time across the row, over a copy padded with its end pixels (a
-// running sum along the row would chain each sample to the one before; at the
-// small radii the pipeline uses the taps are several times faster). Each
-// direction rounds to the nearest level, as two separate passes would.
-// At most 129 taps of 255: every box sum fits 16 bits.
+// slid down the image; horizontally, the box sums of that row over a copy padded
+// with its end pixels. Each direction rounds to the nearest level, as two separate
+// passes would. At most 129 taps of 255: every box sum fits 16 bits.
 template <typename T, int C>
 void box_pass(ImageView<const T> src, ImageView<T> dst, int r, std::vector<std::uint16_t>& column_sums,
-              std::vector<std::uint16_t>& row_sums, std::vector<std::uint8_t>& padded) {
+              std::vector<std::uint16_t>& row_sums, std::vector<std::uint8_t>& padded,
+              std::vector<std::uint32_t>& running) {
   const int height = src.height();
   const std::size_t len = static_cast<std::size_t>(src.width()) * C;
   const std::uint16_t divide = reciprocal(2 * r + 1);
@@ -69,8 +89,12 @@ void box_pass(ImageView<const T> src, ImageView<T> dst, int r, std::vector<std::
       padded[i] = line[i % C];
       line[len + i] = line[len - C + i % C];
     }
-    std::fill(row_sums.begin(), row_sums.end(), std::uint16_t{0});
-    for (int d = -r; d <= r; ++d) add_row(row_sums.data(), line + d * C, len);
+    if (r <= kMaxTapRadius) {
+      std::fill(row_sums.begin(), row_sums.end(), std::uint16_t{0});
+      for (int d = -r; d <= r; ++d) add_row(row_sums.data(), line + d * C, len);
+    } else {
+      running_box_sums<C>(line, len, r, running, row_sums.data());
+    }
     divide_row(row_sums.data(), reinterpret_cast<std::uint8_t*>(dst.row(y)), len, divide);
     slide_row(column_sums.data(), row(y + r + 1), row(y - r), len);
   }
@@ -84,10 +108,11 @@ Image<T> blur(ImageView<const T> image, const BlurParams& params) {
   Image<T> out(image.width(), image.height()), other;
   std::vector<std::uint16_t> column_sums, row_sums;
   std::vector<std::uint8_t> padded;
-  box_pass<T, C>(image, out, params.radius, column_sums, row_sums, padded);
+  std::vector<std::uint32_t> running;
+  box_pass<T, C>(image, out, params.radius, column_sums, row_sums, padded, running);
   for (int p = 1; p < params.passes; ++p) {
     if (other.empty()) other = Image<T>(image.width(), image.height());
-    box_pass<T, C>(out, other, params.radius, column_sums, row_sums, padded);
+    box_pass<T, C>(out, other, params.radius, column_sums, row_sums, padded, running);
     std::swap(out, other);
   }
   return out;

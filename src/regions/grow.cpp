@@ -126,10 +126,10 @@ class Grower {
       if (stack_.size() < depth + more) stack_.resize(2 * (depth + more));
     };
     // Pushes the first pixel of each run in rows y - 1 and y + 1 within x0..x1 that
-    // the region takes now: those of the row above, then those of the row below
-    // (gathered aside meanwhile), as one loop over both rows would. One loop, not
-    // two, since every loop's end is a mispredicted branch. The frame rows make
-    // the rows outside the image take nothing.
+    // the region takes now: all of the row above, then all of the row below
+    // (gathered aside meanwhile), the order a loop per row would give. One loop
+    // for both rows, since every loop's end is a mispredicted branch. The frame
+    // rows make the rows outside the image take nothing.
     auto push_runs = [&](int y, int x0, int x1) {
       const auto n = static_cast<std::size_t>(x1 - x0) + 1;
       reserve(2 * n);
