@@ -48,20 +48,17 @@ KEYSTONE_ROW_LOOP void divide_row(const std::uint16_t* __restrict sums, std::uin
 // radius. The taps are twice as fast at radius 1 and break even near 6.
 constexpr int kMaxTapRadius = 5;
 
-// The box sums of `line` (C interleaved channels, r + 1 pixels of padding each
-// side) from its running sums: sums[i] = run[i + (r + 1) C] - run[i - r C], with
-// run[j] the sum of the samples of j's channel before j.
+// The box sums of a padded row (C interleaved channels, `pad` = (r + 1) C samples
+// of padding on each side) from its running sums, run[j] = the sum of the samples
+// of j's channel before j. Output i's box spans padded samples i + C to
+// i + 2 pad - C, so its sum is run[i + 2 pad] - run[i + C].
 template <int C>
-void running_box_sums(const std::uint8_t* line, std::size_t len, int r, std::vector<std::uint32_t>& run,
+void running_box_sums(const std::uint8_t* padded, std::size_t len, std::size_t pad, std::vector<std::uint32_t>& run,
                       std::uint16_t* sums) {
-  const std::size_t pad = static_cast<std::size_t>(r + 1) * C;
-  const std::uint8_t* const padded = line - pad;
   run.resize(len + 2 * pad + C);
   for (std::size_t j = 0; j < C; ++j) run[j] = 0;
   for (std::size_t j = 0; j < len + 2 * pad; ++j) run[j + C] = run[j] + padded[j];
-  for (std::size_t i = 0; i < len; ++i) {
-    sums[i] = static_cast<std::uint16_t>(run[pad + i + pad] - run[pad + i - pad + C]);
-  }
+  for (std::size_t i = 0; i < len; ++i) sums[i] = static_cast<std::uint16_t>(run[i + 2 * pad] - run[i + C]);
 }
 
 // One box pass from `src` to `dst` over rows of interleaved 8-bit samples with C
@@ -93,7 +90,7 @@ void box_pass(ImageView<const T> src, ImageView<T> dst, int r, std::vector<std::
       std::fill(row_sums.begin(), row_sums.end(), std::uint16_t{0});
       for (int d = -r; d <= r; ++d) add_row(row_sums.data(), line + d * C, len);
     } else {
-      running_box_sums<C>(line, len, r, running, row_sums.data());
+      running_box_sums<C>(padded.data(), len, pad, running, row_sums.data());
     }
     divide_row(row_sums.data(), reinterpret_cast<std::uint8_t*>(dst.row(y)), len, divide);
     slide_row(column_sums.data(), row(y + r + 1), row(y - r), len);
