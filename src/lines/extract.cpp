@@ -124,18 +124,15 @@ KEYSTONE_ROW_LOOP void thin_row(const float* __restrict gx, const float* __restr
   }
 }
 
-// Still stage 3, on row y of the thinned pixels (zeros elsewhere) with the rows above
-// and below: a thinned pixel is kept for the segmentation (ridge 1) when one of its
-// eight neighbours is thinned too with a gradient within the angle tolerance of its
-// own. On a line, the pixels along it agree; a pixel no neighbour agrees with can
-// only start a region of one pixel. In texture that is about a fifth of the thinned
-// pixels, and dropping them here, vectorised, saves their region growing. Compared
-// as cos(angle) m m' < g . g', which no pixel without a gradient passes.
-KEYSTONE_ROW_LOOP void agree_row(GradientRow above, GradientRow row, GradientRow below, float min_cos, int w,
-                                 std::uint8_t* __restrict ridge) {
-  const float* __restrict ax = above.gx;
-  const float* __restrict ay = above.gy;
-  const float* __restrict am = above.magnitude;
+// Still stage 3, on row y of the thinned pixels (zeros elsewhere) and the row below:
+// whether a thinned pixel agrees with its neighbours to the right, below left, below
+// and below right (bits 0 to 3 of `forward`), a neighbour thinned too with a
+// gradient within the angle tolerance of its own. Agreement goes both ways, so the
+// other four neighbours' bits are these of the neighbours (neighbours_row()), and
+// each pair is compared once. Compared as cos(angle) m m' < g . g', which no pixel
+// without a gradient passes. Branch-free, so that it vectorises.
+KEYSTONE_ROW_LOOP void agree_forward_row(GradientRow row, GradientRow below, float min_cos, int w,
+                                         std::uint8_t* __restrict forward) {
   const float* __restrict cx = row.gx;
   const float* __restrict cy = row.gy;
   const float* __restrict cm = row.magnitude;
@@ -144,12 +141,55 @@ KEYSTONE_ROW_LOOP void agree_row(GradientRow above, GradientRow row, GradientRow
   const float* __restrict bm = below.magnitude;
   for (int x = 1; x + 1 < w; ++x) {
     const float gx = cx[x], gy = cy[x], limit = min_cos * cm[x];
-    const auto agrees = [&](const float* __restrict nx, const float* __restrict ny, const float* __restrict nm, int i) {
-      return static_cast<unsigned>(limit * nm[i] < gx * nx[i] + gy * ny[i]);
+    // Bit k where the neighbour agrees: a comparison's mask and a constant vectorise
+    // into one AND, a shift of its 0 or 1 would not.
+    const auto agrees = [&](const float* __restrict nx, const float* __restrict ny, const float* __restrict nm, int i,
+                            unsigned k) { return limit * nm[i] < gx * nx[i] + gy * ny[i] ? 1u << k : 0u; };
+    forward[x] = static_cast<std::uint8_t>(agrees(cx, cy, cm, x + 1, 0) | agrees(bx, by, bm, x - 1, 1) |
+                                           agrees(bx, by, bm, x, 2) | agrees(bx, by, bm, x + 1, 3));
+  }
+}
+
+// Still stage 3: which of its eight neighbours each pixel of row y agrees with, from
+// the forward bits of the row above and of its own. Bit k of `agreeing` marks one:
+// k = 0, 1, 2 above from the left, 3 and 4 left and right, 5, 6, 7 below; `count`
+// counts them.
+KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_above,
+                                      const std::uint8_t* __restrict forward, int w,
+                                      std::uint8_t* __restrict agreeing, std::uint8_t* __restrict count) {
+  for (int x = 1; x + 1 < w; ++x) {
+    const auto bits = static_cast<std::uint8_t>(
+        (forward_above[x - 1] & 8) >> 3 | (forward_above[x] & 4) >> 1 | (forward_above[x + 1] & 2) << 1 |
+        (forward[x - 1] & 1) << 3 | forward[x] << 4);
+    agreeing[x] = bits;
+    const auto pairs = static_cast<std::uint8_t>(bits - (bits >> 1 & 0x55));
+    const auto nibbles = static_cast<std::uint8_t>((pairs & 0x33) + (pairs >> 2 & 0x33));
+    count[x] = static_cast<std::uint8_t>((nibbles + (nibbles >> 4)) & 0x0f);
+  }
+}
+
+// Still stage 3: a thinned pixel of row y is kept for the segmentation (ridge 1) when
+// it, the neighbours it agrees with and the neighbours those agree with are three
+// pixels or more: its count plus its agreeing neighbours' counts reach 3. A pixel no
+// neighbour agrees with, or one of a pair that agree only with each other, can start
+// no region longer than two pixels, too short for any segment. In texture they are
+// about a third of the thinned pixels, and dropping them here, vectorised, saves
+// their region growing. (Such a pixel could still join a region grown from elsewhere,
+// through that region's mean direction: rarely, and rarely a line's.) Byte lanes.
+KEYSTONE_ROW_LOOP void prune_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
+                                 const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below, int w,
+                                 std::uint8_t* __restrict ridge) {
+  for (int x = 1; x + 1 < w; ++x) {
+    const std::uint8_t a = agreeing[x];
+    // The count of the neighbour at bit k if this pixel agrees with it, else 0.
+    const auto through = [a](int k, std::uint8_t neighbour_count) {
+      return static_cast<std::uint8_t>(-(a >> k & 1) & neighbour_count);
     };
-    ridge[x] = static_cast<std::uint8_t>(agrees(ax, ay, am, x - 1) | agrees(ax, ay, am, x) | agrees(ax, ay, am, x + 1) |
-                                         agrees(cx, cy, cm, x - 1) | agrees(cx, cy, cm, x + 1) |
-                                         agrees(bx, by, bm, x - 1) | agrees(bx, by, bm, x) | agrees(bx, by, bm, x + 1));
+    const auto reach = static_cast<std::uint8_t>(
+        count[x] + through(0, count_above[x - 1]) + through(1, count_above[x]) + through(2, count_above[x + 1]) +
+        through(3, count[x - 1]) + through(4, count[x + 1]) + through(5, count_below[x - 1]) +
+        through(6, count_below[x]) + through(7, count_below[x + 1]));
+    ridge[x] = static_cast<std::uint8_t>(reach >= 3);
   }
 }
 
@@ -187,7 +227,10 @@ struct RidgeMap {
   std::vector<std::int32_t> bin_count = std::vector<std::int32_t>(kStrengthBins, 0);  // by strength_bin()
 
   std::int32_t number(int x, int y, std::uint8_t cell) const {
-    return block_first[static_cast<std::size_t>(y * blocks_per_row + x / kBlock)] + cell - 1;
+    // Coordinates are never negative: an unsigned division is a shift.
+    return block_first[static_cast<std::size_t>(y) * static_cast<std::size_t>(blocks_per_row) +
+                       static_cast<std::size_t>(x) / kBlock] +
+           cell - 1;
   }
 };
 
@@ -249,10 +292,20 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   RowRing<float> kept_gx(3, w), kept_gy(3, w), kept_magnitude(3, w);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
   const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
+  // The forward agreement of row y waits for row y + 1, the pruning of row y for the
+  // agreement of row y + 1. Columns 0 and w - 1 and rows 0 and h - 1 agree with
+  // nothing: zeros.
+  RowRing<std::uint8_t> forward(2, w), agreeing(2, w), agree_count(3, w);
   std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.blocks_per_row * kBlock), 0);
-  const auto agree_and_list = [&](int y) {
-    agree_row(kept_row(y - 1), kept_row(y), kept_row(y + 1), min_cos, w, ridge.data());
+  const auto prune_and_list = [&](int y) {
+    prune_row(agreeing.row(y), agree_count.row(y - 1), agree_count.row(y), agree_count.row(y + 1), w, ridge.data());
     list_ridge_row(kept_row(y), ridge.data(), y, map);
+  };
+  // Once row y is thinned.
+  const auto agree = [&](int y) {
+    agree_forward_row(kept_row(y - 1), kept_row(y), min_cos, w, forward.row(y - 1));
+    neighbours_row(forward.row(y - 2), forward.row(y - 1), w, agreeing.row(y - 1), agree_count.row(y - 1));
+    if (y >= 3) prune_and_list(y - 2);
   };
   std::fill(table.row(0), table.row(0) + w + 1, 0u);
   int table_rows = 1;  // rows 0 .. table_rows - 1 computed
@@ -278,13 +331,15 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
       const GradientRow kept = kept_row(y);
       thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, w, kept.gx,
                kept.gy, kept.magnitude);
-      if (y >= 2) agree_and_list(y - 1);
+      if (y >= 2) agree(y);
     }
     timing.thinning += stage.lap_ms();
   }
-  // Rows 0 and h - 1 have no thinned pixels; row 0's slot was zero until row 3 was thinned.
+  // Rows 0 and h - 1 have no thinned pixels; row 0's slots were zero until row 3 was thinned.
   clear_columns(kept_row(h - 1), 0, w);
-  agree_and_list(h - 2);
+  agree(h - 1);
+  std::fill(agree_count.row(h - 1), agree_count.row(h - 1) + w, std::uint8_t{0});
+  prune_and_list(h - 2);
   timing.thinning += stage.lap_ms();
   // Row h - 1 holds no thinned pixels: its blocks close the numbering.
   std::fill(map.block_first.end() - map.blocks_per_row, map.block_first.end(),

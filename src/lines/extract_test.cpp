@@ -64,9 +64,10 @@ TEST(ExtractLines, TimesEveryStage) {
 }
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
-// recorded when thinned pixels no neighbour agrees with were first dropped, regions
-// first grown breadth first and seeds first binned by absolute strength; speed work
-// that keeps every operation that decides or rounds keeps them to the last bit.
+// recorded when thinned pixels whose agreeing neighbours and theirs are fewer than
+// three were first dropped, regions first grown breadth first and seeds first binned
+// by absolute strength; speed work that keeps every operation that decides or rounds
+// keeps them to the last bit.
 TEST(ExtractLines, AloeOutputIsPinned) {
   const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
@@ -74,21 +75,21 @@ TEST(ExtractLines, AloeOutputIsPinned) {
   ASSERT_EQ(image.width(), 641);
   ASSERT_EQ(image.height(), 555);
   const std::vector<LineSegment> segments = extract_lines(image).segments;
-  ASSERT_EQ(segments.size(), 719u);
+  ASSERT_EQ(segments.size(), 714u);
   long support = 0;
   double length = 0, strength = 0;
   for (const LineSegment& s : segments) support += s.support, length += s.length, strength += s.strength;
-  EXPECT_EQ(support, 13239);
-  EXPECT_NEAR(length, 11845.7785134467, 1e-6);
-  EXPECT_NEAR(strength, 27784.9748104541, 1e-6);
+  EXPECT_EQ(support, 13119);
+  EXPECT_NEAR(length, 11740.8056363946, 1e-6);
+  EXPECT_NEAR(strength, 27613.9368565662, 1e-6);
   struct Pinned {
     std::size_t index;
     double x1, y1, x2, y2;
     int support;
   };
-  for (const Pinned& p : {Pinned{0, 61.000000, 537.000000, 45.000000, 537.000000, 17},
-                          Pinned{359, 53.805815, 298.298091, 63.865814, 295.514967, 11},
-                          Pinned{718, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
+  for (const Pinned& p : {Pinned{0, 209.000000, 323.000000, 192.000000, 323.000000, 18},
+                          Pinned{357, 367.918741, 121.704725, 379.841391, 118.423651, 13},
+                          Pinned{713, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
     const LineSegment& s = segments[p.index];
     EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
     EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
