@@ -172,10 +172,11 @@ KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_abo
 // it, the neighbours it agrees with and the neighbours those agree with are three
 // pixels or more: its count plus its agreeing neighbours' counts reach 3. A pixel no
 // neighbour agrees with, or one of a pair that agree only with each other, can start
-// no region longer than two pixels, too short for any segment. In texture they are
-// about a third of the thinned pixels, and dropping them here, vectorised, saves
-// their region growing. (Such a pixel could still join a region grown from elsewhere,
-// through that region's mean direction: rarely, and rarely a line's.) Byte lanes.
+// no region longer than two pixels, too short for any segment. On Aloe at 640x480
+// they are 29 % of the thinned pixels (the pairs 10 %), and dropping them here,
+// vectorised, saves their region growing. (Such a pixel could still join a region
+// grown from elsewhere, through that region's mean direction: rarely, and rarely a
+// line's.) Byte lanes.
 KEYSTONE_ROW_LOOP void prune_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
                                  const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below, int w,
                                  std::uint8_t* __restrict ridge) {
