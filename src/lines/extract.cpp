@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <span>
+#include <tuple>
 #include <vector>
 
 #include "keystone/error.hpp"
@@ -559,11 +560,16 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
     a.s.length = t1 - t0;
     return true;
   };
+  // By direction, once: merging keeps the longer line's direction, and erasing keeps
+  // the order. Ties go by end point, so that no sort's own order decides the merges.
+  std::sort(lines.begin(), lines.end(), [](const Oriented& a, const Oriented& b) {
+    return std::tie(a.s.angle, a.s.p1.x, a.s.p1.y, a.s.p2.x, a.s.p2.y) <
+           std::tie(b.s.angle, b.s.p1.x, b.s.p1.y, b.s.p2.x, b.s.p2.y);
+  });
   bool merged = true;
   while (merged) {
     merged = false;
     std::erase_if(lines, [](const Oriented& l) { return !l.alive; });
-    std::sort(lines.begin(), lines.end(), [](const Oriented& a, const Oriented& b) { return a.s.angle < b.s.angle; });
     const std::size_t n = lines.size();
     for (std::size_t i = 0; i < n; ++i) {
       // The following segments, wrapping past +pi, while their direction is close.

@@ -65,9 +65,9 @@ TEST(ExtractLines, TimesEveryStage) {
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
 // recorded when thinned pixels whose agreeing neighbours and theirs are fewer than
-// three were first dropped, regions first grown breadth first and seeds first binned
-// by absolute strength; speed work that keeps every operation that decides or rounds
-// keeps them to the last bit.
+// three were first dropped, regions first grown breadth first, seeds first binned by
+// absolute strength and the cleanup's ties first ordered by end point; speed work
+// that keeps every operation that decides or rounds keeps them to the last bit.
 TEST(ExtractLines, AloeOutputIsPinned) {
   const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
@@ -87,7 +87,7 @@ TEST(ExtractLines, AloeOutputIsPinned) {
     double x1, y1, x2, y2;
     int support;
   };
-  for (const Pinned& p : {Pinned{0, 209.000000, 323.000000, 192.000000, 323.000000, 18},
+  for (const Pinned& p : {Pinned{0, 11.000000, 540.000000, 1.000000, 540.000000, 11},
                           Pinned{357, 367.918741, 121.704725, 379.841391, 118.423651, 13},
                           Pinned{713, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
     const LineSegment& s = segments[p.index];
