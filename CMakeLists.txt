@@ -120,14 +120,16 @@ if(KEYSTONE_BUILD_BENCH)
   target_link_libraries(keystone_bench PRIVATE keystone_lib benchmark::benchmark ${OpenCV_LIBS})
   target_include_directories(keystone_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-  # Line-segment repeatability of Keystone, LSD and FLD on the Middlebury data.
+  # Line-segment repeatability and speed of Keystone, LSD and FLD on the Middlebury data.
   add_executable(keystone_line_peers bench/line_peers/main.cpp)
   target_link_libraries(keystone_line_peers PRIVATE keystone_lib CLI11::CLI11 ${OpenCV_LIBS})
+  target_include_directories(keystone_line_peers PRIVATE bench)
   target_include_directories(keystone_line_peers SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
   # Line stereo against StereoBM and StereoSGBM on Middlebury and KITTI, with the shake experiment.
   add_executable(keystone_stereo_peers bench/stereo_peers/main.cpp bench/stereo_peers/svg_plot.cpp)
   target_link_libraries(keystone_stereo_peers PRIVATE keystone_lib CLI11::CLI11 ${OpenCV_LIBS})
+  target_include_directories(keystone_stereo_peers PRIVATE bench)
   target_include_directories(keystone_stereo_peers SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
 

@@ -1,9 +1,9 @@
 // keystone_line_peers: line-segment repeatability of keystone::extract_lines, OpenCV's
-// LSD and OpenCV contrib's FLD against Middlebury ground truth.
+// LSD and OpenCV contrib's FLD against Middlebury ground truth, and their speed.
 //
 //   build/bin/keystone_line_peers [--data ROOT] [--layouts v2,2005-2006-third,2014-quarter]
 //                                 [--json out.json] [--max-distance 1] [--max-angle 10]
-//                                 [--min-length 0]
+//                                 [--min-length 0] [--speed RUNS]
 //
 // For every scene found under ROOT/middlebury (ROOT: --data, else $KEYSTONE_DATA, else
 // ../shared/data) each detector runs, with its defaults, on the left and right gray
@@ -16,13 +16,18 @@
 // repeated / evaluated over all scenes). --min-length L evaluates only left segments at
 // least L px long (the right sets are kept whole), to compare the detectors on
 // segments of like length (their own minimum lengths differ: Keystone 10, FLD 10,
-// LSD none). Exit codes: 0 done, 2 bad input (missing
+// LSD none). --speed RUNS also times the three on every left view resized to 640x480
+// (cv::resize, INTER_AREA, as the benchmark's image): thread CPU time, median of RUNS
+// runs, then each peer's time over Keystone's per scene and the median of those
+// ratios over the scenes. Exit codes: 0 done, 2 bad input (missing
 // data root, no scenes, unreadable file; one line on stderr), 1 internal error.
 //
 // Detectors: keystone::extract_lines(LineParams{}); cv::createLineSegmentDetector(
 // cv::LSD_REFINE_STD); cv::ximgproc::createFastLineDetector() (length_threshold 10,
 // distance_threshold 1.414, Canny 50/50, aperture 3, no merge). cv::setNumThreads(1).
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -45,6 +50,7 @@
 #include "keystone/io.hpp"
 #include "keystone/line_evaluate.hpp"
 #include "keystone/lines.hpp"
+#include "peer_timing.hpp"
 
 namespace fs = std::filesystem;
 using keystone::Gray8;
@@ -97,13 +103,27 @@ class Detectors {
   cv::Ptr<cv::ximgproc::FastLineDetector> fld_;
 };
 
+// The left view resized to the benchmark's 640x480.
+Image<Gray8> at_benchmark_size(const Image<Gray8>& gray) {
+  Image<Gray8> out(640, 480, 0);
+  cv::Mat resized(out.height(), out.width(), CV_8UC1, out.data(), static_cast<std::size_t>(out.width()));
+  cv::resize(as_mat(gray), resized, resized.size(), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+double median(std::vector<double> values) {
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
 struct Cell {
   int left_segments = 0, right_segments = 0;
   keystone::LineRepeatability r;
 };
 
 int run(const std::string& data, const std::vector<std::string>& layouts, const std::string& json_path,
-        double max_distance, double max_angle_deg, double min_length) {
+        double max_distance, double max_angle_deg, double min_length, int speed_runs) {
   const fs::path root = (data.empty() ? keystone::data_root() : fs::path(data)) / "middlebury";
   keystone::require(min_length >= 0, "--min-length must be >= 0");
   keystone::require(fs::is_directory(root), root.string() + ": no such data folder (set --data or $KEYSTONE_DATA)");
@@ -130,6 +150,8 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
   nlohmann::json rows = nlohmann::json::array();
   double sum_fraction[kDetectorCount] = {}, sum_segments[kDetectorCount] = {};
   int sum_repeated[kDetectorCount] = {}, sum_evaluated[kDetectorCount] = {};
+  // Per scene, each detector's median time at 640x480 (with --speed).
+  std::vector<std::array<double, kDetectorCount>> times;
   for (const keystone::SceneRef& ref : scenes) {
     const keystone::StereoScene scene = keystone::load_scene(ref);
     const Image<Gray8> left = keystone::to_gray(scene.left), right = keystone::to_gray(scene.right);
@@ -154,6 +176,14 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
       sum_repeated[d] += c.r.repeated;
       sum_evaluated[d] += c.r.evaluated;
     }
+    if (speed_runs > 0) {
+      const Image<Gray8> resized = at_benchmark_size(left);
+      std::array<double, kDetectorCount>& ms = times.emplace_back();
+      for (int d = 0; d < kDetectorCount; ++d) {
+        ms[static_cast<std::size_t>(d)] = keystone::bench::median_cpu_ms(speed_runs, [&] { detectors.run(d, resized); });
+        row["ms_640x480"][kDetectors[d]] = ms[static_cast<std::size_t>(d)];
+      }
+    }
     std::printf("\n");
     std::fflush(stdout);
     rows.push_back(std::move(row));
@@ -175,6 +205,27 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
   }
   std::printf("\n");
 
+  nlohmann::json speed = nlohmann::json::object();
+  if (speed_runs > 0) {
+    std::printf("\nspeed at 640x480: thread CPU ms, median of %d runs; ratios: peer time / Keystone time\n",
+                speed_runs);
+    std::printf("%-28s %9s %9s %9s %9s %9s\n", "scene", "keystone", "lsd", "fld", "lsd/ks", "fld/ks");
+    std::vector<double> lsd_ratios, fld_ratios;
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      const std::array<double, kDetectorCount>& ms = times[i];
+      lsd_ratios.push_back(ms[1] / ms[0]);
+      fld_ratios.push_back(ms[2] / ms[0]);
+      std::printf("%-28s %9.2f %9.2f %9.2f %9.2f %9.2f\n", scenes[i].name.c_str(), ms[0], ms[1], ms[2],
+                  lsd_ratios.back(), fld_ratios.back());
+    }
+    speed = {{"runs", speed_runs},
+             {"size", "640x480"},
+             {"median_ratio_lsd", median(lsd_ratios)},
+             {"median_ratio_fld", median(fld_ratios)}};
+    std::printf("%-28s %9s %9s %9s %9.2f %9.2f\n", "median ratio over scenes", "", "", "", median(lsd_ratios),
+                median(fld_ratios));
+  }
+
   if (!json_path.empty()) {
     const nlohmann::json report = {
         {"metric", "line repeatability (keystone::evaluate_line_repeatability, undirected)"},
@@ -188,7 +239,8 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
           {"fld", "cv::ximgproc::createFastLineDetector(), defaults"}}},
         {"opencv_version", CV_VERSION},
         {"scenes", std::move(rows)},
-        {"mean", std::move(means)}};
+        {"mean", std::move(means)},
+        {"speed", std::move(speed)}};
     keystone::write_text_atomically(json_path, report.dump(2) + "\n");
   }
   return 0;
@@ -201,6 +253,7 @@ int main(int argc, char** argv) {
   std::string data, json_path;
   std::vector<std::string> layouts = {"v2", "2005-2006-third", "2014-quarter"};
   double max_distance = 1.0, max_angle_deg = 10.0, min_length = 0.0;
+  int speed_runs = 0;
   app.add_option("--data", data, "data root holding middlebury/ (default: $KEYSTONE_DATA or ../shared/data)");
   app.add_option("--layouts", layouts, "Middlebury layouts: v2 2001 2003 2005-2006-third 2014-quarter")
       ->delimiter(',')
@@ -210,9 +263,12 @@ int main(int argc, char** argv) {
   app.add_option("--max-angle", max_angle_deg, "degrees, modulo 180")->capture_default_str();
   app.add_option("--min-length", min_length, "evaluate only left segments at least this long, px")
       ->capture_default_str();
+  app.add_option("--speed", speed_runs, "also time the three at 640x480, median of this many runs (0: no timing)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    return run(data, layouts, json_path, max_distance, max_angle_deg, min_length);
+    return run(data, layouts, json_path, max_distance, max_angle_deg, min_length, speed_runs);
   } catch (const keystone::InputError& e) {
     std::fprintf(stderr, "keystone_line_peers: %s\n", e.what());
     return 2;

@@ -26,8 +26,6 @@
 // P1 = 8 * 25, P2 = 32 * 25, uniquenessRatio 10, speckle 100 / 32, disp12MaxDiff 1,
 // MODE_SGBM). Exit codes: 0 done, 2 bad input (one line on stderr), 1 internal error.
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -51,6 +49,7 @@
 #include "keystone/image.hpp"
 #include "keystone/io.hpp"
 #include "keystone/line_stereo.hpp"
+#include "peer_timing.hpp"
 #include "svg_plot.hpp"
 
 namespace fs = std::filesystem;
@@ -83,12 +82,6 @@ Image<GrayF> from_fixed_point(const cv::Mat& d) {
     }
   }
   return out;
-}
-
-double thread_cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
 using Method = std::function<Image<GrayF>(const Image<Gray8>&, const Image<Gray8>&, double range)>;
@@ -137,14 +130,7 @@ struct Timed {
 
 Timed run_timed(const Method& method, const Image<Gray8>& l, const Image<Gray8>& r, double range, int repeat) {
   Timed t;
-  std::vector<double> times;
-  for (int k = 0; k < repeat; ++k) {
-    const double start = thread_cpu_ms();
-    t.disparity = method(l, r, range);
-    times.push_back(thread_cpu_ms() - start);
-  }
-  std::nth_element(times.begin(), times.begin() + repeat / 2, times.end());
-  t.ms = times[static_cast<std::size_t>(repeat / 2)];
+  t.ms = keystone::bench::median_cpu_ms(repeat, [&] { t.disparity = method(l, r, range); });
   return t;
 }
 
