@@ -362,6 +362,20 @@ struct Fit {
   double width = 0;
 };
 
+// The unit eigenvector of the larger eigenvalue of the symmetric matrix [xx xy; xy yy],
+// at the angle theta = atan2(2 xy, xx - yy) / 2, from the half-angle formulas rather
+// than trigonometry; the root taken is the one that does not cancel.
+Point2 principal_axis(double xx, double xy, double yy) {
+  const double d = xx - yy, e = 2 * xy, r = std::sqrt(d * d + e * e);
+  if (r == 0) return {1, 0};
+  if (d >= 0) {
+    const double c = std::sqrt((r + d) / (2 * r));
+    return {c, e / (2 * r * c)};
+  }
+  const double s = std::sqrt((r - d) / (2 * r));
+  return {std::abs(e) / (2 * r * s), std::copysign(s, e)};
+}
+
 Fit fit_line(std::span<const Pixel> region, const std::vector<RidgeFeatures>& features) {
   double sw = 0, sx = 0, sy = 0, sgx = 0, sgy = 0;
   for (const Pixel p : region) {
@@ -377,8 +391,7 @@ Fit fit_line(std::span<const Pixel> region, const std::vector<RidgeFeatures>& fe
     cxx += m * dx * dx, cxy += m * dx * dy, cyy += m * dy * dy;
   }
   // The principal axis of the weighted scatter is the line's direction.
-  const double theta = 0.5 * std::atan2(2 * cxy, cxx - cyy);
-  double ux = std::cos(theta), uy = std::sin(theta);
+  auto [ux, uy] = principal_axis(cxx, cxy, cyy);
   // Orient it so that the brighter side (where the mean gradient points) is on the
   // right looking from p1 to p2; with y down the right normal of (ux, uy) is (-uy, ux).
   if (-uy * sgx + ux * sgy < 0) ux = -ux, uy = -uy;

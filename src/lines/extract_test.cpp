@@ -1,7 +1,8 @@
-// Line-segment extraction: a synthetic square, and the output on a real image
-// pinned so that speed work cannot change it unnoticed.
+// Line-segment extraction: a synthetic square and edges at every angle, and the output
+// on a real image pinned so that speed work cannot change it unnoticed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -52,6 +53,41 @@ TEST(ExtractLines, SquareGivesItsFourSidesWithTheBrightSideOnTheRight) {
         EXPECT_TRUE(std::abs(across - 29.5) <= 0.5 || std::abs(across - 69.5) <= 0.5) << across << " scale " << scale;
       }
     }
+  }
+}
+
+// A straight edge through the centre of a 160x160 image, bright on the side the unit
+// normal at `normal_angle` points to, its pixels the covered share of 4x4 samples.
+Image<Gray8> edge_image(double normal_angle) {
+  Image<Gray8> image(160, 160, 0);
+  const double nx = std::cos(normal_angle), ny = std::sin(normal_angle);
+  for (int y = 0; y < image.height(); ++y) {
+    for (int x = 0; x < image.width(); ++x) {
+      int bright = 0;
+      for (int sy = 0; sy < 4; ++sy) {
+        for (int sx = 0; sx < 4; ++sx) {
+          const double px = x + (sx + 0.5) / 4 - 80, py = y + (sy + 0.5) / 4 - 80;
+          bright += px * nx + py * ny > 0;
+        }
+      }
+      image(x, y) = static_cast<Gray8>(40 + 10 * bright);
+    }
+  }
+  return image;
+}
+
+// Every direction, all four quadrants of the scatter's principal axis: the longest
+// segment follows the edge, oriented with the bright side on its right.
+TEST(ExtractLines, EdgesAtEveryAngleGiveTheirDirection) {
+  for (int step = 0; step < 48; ++step) {
+    const double normal_angle = step * 2 * std::numbers::pi / 48 + 0.01;
+    const std::vector<LineSegment> segments = extract_lines(edge_image(normal_angle)).segments;
+    ASSERT_FALSE(segments.empty()) << "step " << step;
+    const LineSegment& longest = *std::max_element(
+        segments.begin(), segments.end(), [](const LineSegment& a, const LineSegment& b) { return a.length < b.length; });
+    EXPECT_GT(longest.length, 100) << "step " << step;
+    const double turn = std::remainder(longest.angle - (normal_angle - std::numbers::pi / 2), 2 * std::numbers::pi);
+    EXPECT_NEAR(turn, 0, 1.0 * std::numbers::pi / 180) << "step " << step;
   }
 }
 
