@@ -417,9 +417,13 @@ Fit fit_line(std::span<const Pixel> region, const std::vector<RidgeFeatures>& fe
 }
 
 // No fitted line is longer than the diagonal of its region's bounding box, so a
-// region whose diagonal falls short of min_length needs no fit (the margin covers
-// the fit's rounding).
+// region whose diagonal falls short of min_length needs no fit (the margins cover
+// the fit's rounding). Nor is any longer than the path of steps of at most sqrt(2)
+// that joins its pixels (8-connected): a region of fewer than 1 + min_length /
+// sqrt(2) pixels needs no look at its box.
 bool may_reach(std::span<const Pixel> region, double min_length) {
+  const double steps = static_cast<double>(region.size() - 1);
+  if (steps * steps * 2 < min_length * min_length * (1 - 1e-9)) return false;
   int x0 = region[0].x, x1 = x0, y0 = region[0].y, y1 = y0;
   for (const Pixel p : region) {
     x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
