@@ -61,7 +61,9 @@ set_source_files_properties(src/faces/first_stage_avx2.cpp PROPERTIES COMPILE_OP
 set_source_files_properties(src/faces/train_window.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # Line extraction: its row loops' square roots vectorise only without errno, and without
 # contraction every build (-march flags or not, AVX2 or not) finds the same segments.
-set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
+# Its region growing is a short, branchy loop whose speed moved by 7 % with the code
+# placed before it; loops aligned to 32 bytes keep it at the faster end.
+set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off;-falign-loops=32")
 
 # Frame sources and rectification (src/camera/) use OpenCV's videoio and calib3d:
 # they are a library of their own, so that keystone_lib never links OpenCV.
