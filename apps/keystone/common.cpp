@@ -35,6 +35,11 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--max-dy", max_dy, "robot preset: largest vertical offset between matched centroids, pixels")
       ->capture_default_str();
   cmd.add_flag("--no-color-correction", no_color_correction, "skip stage 1");
+  cmd.add_option("--color-model", color_model,
+                 "stage 1's map: histogram (the two views' histograms matched level by level) or gain-offset "
+                 "(the fitted line)")
+      ->check(CLI::IsMember({"histogram", "gain-offset"}))
+      ->capture_default_str();
   tune<std::vector<int>>(cmd, "--thresholds", "colour thresholds, one segmentation each (default 4,7,12)",
                                     [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.color_thresholds = v; });
   tune<int>(cmd, "--min-area", "smallest region kept, pixels (default 30)",
@@ -61,6 +66,8 @@ RegionStereoParams RegionOptions::params() const {
   RegionStereoParams p = preset == "robot" ? RegionStereoParams::robot(max_disparity, max_dy) : RegionStereoParams::paper();
   p.matcher = matcher == "pixels" ? RegionMatcher::pixels : RegionMatcher::signature;
   p.color_correction = !no_color_correction;
+  p.color.model = color_model == "gain-offset" ? ColorCorrectionParams::Model::gain_offset
+                                               : ColorCorrectionParams::Model::histogram;
   for (const auto& apply : overrides_) apply(p);
   p.validate();
   return p;

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <optional>
 
 #include "keystone/image.hpp"
 
@@ -16,7 +18,16 @@ namespace keystone {
 // matching quantiles of the two histograms, which ignores the disparity entirely and
 // is robust to occlusions. Quantiles at a clipped level (0 or 255 in either image)
 // are left out, since saturation hides the true response.
+//
+// The map applied is either that line or, by default, the histograms matched level
+// by level (histogram specification: each right level goes to the left level at the
+// same quantile), which also follows a response that is not a line (gamma, the knee
+// before saturation): on MotorcycleE, whose right view is exposed differently, it
+// leaves 5.7 levels of colour difference at the true correspondences instead of 9.0
+// (docs/regions.md). A channel whose views already agree is left alone either way.
 struct ColorCorrectionParams {
+  enum class Model { gain_offset, histogram };
+  Model model = Model::histogram;
   // Quantiles used for the fit, evenly spaced in [low_quantile, high_quantile].
   int quantile_count = 19;
   double low_quantile = 0.05;
@@ -44,9 +55,13 @@ struct ChannelMap {
   friend bool operator==(const ChannelMap&, const ChannelMap&) = default;
 };
 
-// The map taking right-camera colours to left-camera colours, channels r, g, b.
+// The map taking right-camera colours to left-camera colours, channels r, g, b: the
+// fitted gain and offset, and with the histogram model the left level each right
+// level goes to, which is then what apply_color_correction() uses.
 struct ColorCorrection {
   std::array<ChannelMap, 3> channels{};
+  using LevelMap = std::array<std::uint8_t, 256>;
+  std::optional<std::array<LevelMap, 3>> levels;
 };
 
 ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<const Rgb8> right,

@@ -46,6 +46,31 @@ double quantile(const std::array<std::uint32_t, 256>& hist, double total, double
   return 255.0;
 }
 
+ColorCorrection::LevelMap identity_levels() {
+  ColorCorrection::LevelMap levels{};
+  for (std::size_t v = 0; v < levels.size(); ++v) levels[v] = static_cast<std::uint8_t>(v);
+  return levels;
+}
+
+// Histogram specification: right level v covers the quantiles from the share of the
+// right pixels below it to the share up to it, and its middle goes to the left level
+// at that quantile (as quantile() places it). The quantiles rise with v, so one pass
+// over each histogram finds them all.
+ColorCorrection::LevelMap matched_levels(const std::array<std::uint32_t, 256>& right, double right_total,
+                                         const std::array<std::uint32_t, 256>& left, double left_total) {
+  ColorCorrection::LevelMap levels{};
+  double right_below = 0, left_below = 0;
+  std::size_t l = 0;
+  for (std::size_t v = 0; v < 256; ++v) {
+    const double target = (right_below + right[v] / 2.0) / right_total * left_total;
+    right_below += right[v];
+    while (l < 256 && (left_below + left[l] < target || left[l] == 0)) left_below += left[l++];
+    const double level = l < 256 ? static_cast<double>(l) + (target - left_below) / left[l] - 0.5 : 255.0;
+    levels[v] = static_cast<std::uint8_t>(std::clamp(std::lround(level), 0L, 255L));
+  }
+  return levels;
+}
+
 }  // namespace
 
 ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<const Rgb8> right,
@@ -77,7 +102,8 @@ ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<
     }
     ChannelMap map;
     const double var = n * sxx - sx * sx;
-    if (n == 0 || level_difference / n <= params.min_level_difference) {
+    const bool views_agree = n == 0 || level_difference / n <= params.min_level_difference;
+    if (views_agree) {
       // The cameras already agree: any fit would only model differences in content.
     } else if (n >= 2 && var > 1e-9) {
       map.gain = std::clamp((n * sxy - sx * sy) / var, 1.0 / params.max_gain, params.max_gain);
@@ -86,16 +112,24 @@ ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<
       map.offset = (sy - sx) / n;  // a flat channel: only the offset is observable
     }
     result.channels[c] = map;
+    if (params.model == ColorCorrectionParams::Model::histogram) {
+      if (!result.levels) result.levels.emplace();
+      (*result.levels)[c] = views_agree ? identity_levels() : matched_levels(hr[c], nr, hl[c], nl);
+    }
   }
   return result;
 }
 
 Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorrection& correction) {
-  std::array<std::array<std::uint8_t, 256>, 3> lut{};
-  for (std::size_t c = 0; c < 3; ++c) {
-    for (int v = 0; v < 256; ++v) {
-      const double mapped = correction.channels[c].gain * v + correction.channels[c].offset;
-      lut[c][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(std::clamp(std::lround(mapped), 0L, 255L));
+  std::array<ColorCorrection::LevelMap, 3> lut{};
+  if (correction.levels) {
+    lut = *correction.levels;
+  } else {
+    for (std::size_t c = 0; c < 3; ++c) {
+      for (int v = 0; v < 256; ++v) {
+        const double mapped = correction.channels[c].gain * v + correction.channels[c].offset;
+        lut[c][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(std::clamp(std::lround(mapped), 0L, 255L));
+      }
     }
   }
   Image<Rgb8> out(image.width(), image.height());

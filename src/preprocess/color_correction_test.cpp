@@ -69,6 +69,24 @@ Image<Rgb8> right_view(const Scene& s, const std::array<ChannelMap, 3>& truth) {
   return img;
 }
 
+// The mean level error of a corrected right view against the scene at the same
+// columns, in its worst channel.
+double worst_mean_error(const Image<Rgb8>& corrected, const Scene& scene) {
+  double worst = 0;
+  for (std::size_t c = 0; c < 3; ++c) {
+    double sum = 0;
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        const Rgb8 p = corrected(x, y);
+        const int got = c == 0 ? p.r : c == 1 ? p.g : p.b;
+        sum += std::abs(got - scene.at(x, y)[c]);
+      }
+    }
+    worst = std::max(worst, sum / (kWidth * kHeight));
+  }
+  return worst;
+}
+
 TEST(ColorCorrection, RecoversKnownGainAndOffsetDespiteDisparity) {
   const int shift = 4;
   const Scene scene = make_scene(kWidth + shift, kHeight, 20, 235, 1234u);
@@ -84,22 +102,8 @@ TEST(ColorCorrection, RecoversKnownGainAndOffsetDespiteDisparity) {
     EXPECT_NEAR(cc.channels[c].offset, truth[c].offset, 2.5);
   }
 
-  // Applying the estimate brings the right image's levels back to the scene's:
-  // compare the corrected right view with the scene at the same columns.
-  const Image<Rgb8> corrected = apply_color_correction(right, cc);
-  double worst_mean_error = 0;
-  for (std::size_t c = 0; c < 3; ++c) {
-    double sum = 0;
-    for (int y = 0; y < kHeight; ++y) {
-      for (int x = 0; x < kWidth; ++x) {
-        const Rgb8 p = corrected(x, y);
-        const int got = c == 0 ? p.r : c == 1 ? p.g : p.b;
-        sum += std::abs(got - scene.at(x, y)[c]);
-      }
-    }
-    worst_mean_error = std::max(worst_mean_error, sum / (kWidth * kHeight));
-  }
-  EXPECT_LT(worst_mean_error, 1.5);
+  // Applying the estimate brings the right image's levels back to the scene's.
+  EXPECT_LT(worst_mean_error(apply_color_correction(right, cc), scene), 1.5);
 }
 
 TEST(ColorCorrection, IdenticalImagesGiveTheIdentity) {
@@ -192,6 +196,70 @@ TEST(ColorCorrection, ApplyUsesTheMapAndClips) {
   EXPECT_EQ(out(0, 0), (Rgb8{1, 50, 125}));
   EXPECT_EQ(out(1, 0), (Rgb8{21, 150, 10}));
   EXPECT_EQ(out(2, 0), (Rgb8{255, 0, 64}));
+}
+
+// The right camera's response is a curve, right = 255 (scene / 255)^0.6, which no
+// gain and offset can undo: the histogram model does, the line leaves several levels.
+TEST(ColorCorrection, HistogramModelUndoesACurvedResponse) {
+  const int shift = 4;
+  const Scene scene = make_scene(kWidth + shift, kHeight, 10, 245, 4321u);
+  const Image<Rgb8> left = left_view(scene, shift);
+  Image<Rgb8> right(kWidth, kHeight);
+  const auto respond = [](int level) { return clip(255 * std::pow(level / 255.0, 0.6)); };
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      const auto& p = scene.at(x, y);
+      right(x, y) = {respond(p[0]), respond(p[1]), respond(p[2])};
+    }
+  }
+  const auto error_after = [&](ColorCorrectionParams::Model model) {
+    ColorCorrectionParams params;
+    params.model = model;
+    return worst_mean_error(apply_color_correction(right, estimate_color_correction(left, right, params)), scene);
+  };
+  const double histogram = error_after(ColorCorrectionParams::Model::histogram);
+  const double line = error_after(ColorCorrectionParams::Model::gain_offset);
+  EXPECT_LT(histogram, 1.5);
+  EXPECT_GT(line, 2 * histogram);
+}
+
+// Whatever the pair, the histogram model's levels never fall as the level rises (a
+// map that did would swap the order of colours), and the line model has none.
+TEST(ColorCorrection, HistogramLevelsNeverFall) {
+  for (std::uint32_t seed = 1; seed <= 8; ++seed) {
+    SCOPED_TRACE(seed);
+    const Scene scene = make_scene(kWidth + 2, kHeight, static_cast<int>(seed * 7), 255 - static_cast<int>(seed * 9),
+                                   seed);
+    const double gain = 0.6 + 0.1 * seed;
+    const std::array<ChannelMap, 3> truth{{{gain, 5.0 * seed}, {1 / gain, -3.0 * seed}, {1.0, 20.0}}};
+    const Image<Rgb8> left = left_view(scene, 2), right = right_view(scene, truth);
+    const ColorCorrection cc = estimate_color_correction(left, right);
+    ASSERT_TRUE(cc.levels.has_value());
+    for (const ColorCorrection::LevelMap& levels : *cc.levels) {
+      EXPECT_TRUE(std::is_sorted(levels.begin(), levels.end()));
+    }
+    ColorCorrectionParams line;
+    line.model = ColorCorrectionParams::Model::gain_offset;
+    EXPECT_FALSE(estimate_color_correction(left, right, line).levels.has_value());
+  }
+}
+
+TEST(ColorCorrection, ApplyUsesTheLevelsWhenThereAreSome) {
+  Image<Rgb8> img(2, 1);
+  img(0, 0) = {0, 100, 250};
+  img(1, 0) = {10, 200, 20};
+  ColorCorrection cc;
+  cc.channels[0] = {2.0, 1.0};  // ignored: the levels decide
+  std::array<ColorCorrection::LevelMap, 3> levels{};
+  for (int v = 0; v < 256; ++v) {
+    levels[0][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(255 - v);
+    levels[1][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(v);
+    levels[2][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(v / 2);
+  }
+  cc.levels = levels;
+  const Image<Rgb8> out = apply_color_correction(img, cc);
+  EXPECT_EQ(out(0, 0), (Rgb8{255, 100, 125}));
+  EXPECT_EQ(out(1, 0), (Rgb8{245, 200, 10}));
 }
 
 TEST(ColorCorrection, ValidateRefusesBadParameters) {
