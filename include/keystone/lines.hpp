@@ -6,7 +6,8 @@
 //   2. Haar gradient features: the difference of two adjacent boxes, horizontal
 //      and vertical, at a chosen scale, in eight look-ups each whatever the scale,
 //   3. gradient thinning: a pixel stays only where its gradient magnitude peaks
-//      across the edge,
+//      across the edge; of those, only pixels in a group of three or more that
+//      agree in orientation with a neighbour go on (fewer make no segment),
 //   4. binary segmentation: thinned pixels are grouped into line-support regions
 //      of 8-connected pixels whose gradient orientation agrees, and a line is
 //      fitted to each (principal axis, sub-pixel end points),
@@ -64,7 +65,8 @@ struct LineSegment {
 };
 
 // Stages 1 to 3 run band by band down the image; each figure sums a stage over the
-// bands. `thinning` includes listing the thinned pixels for the segmentation.
+// bands. `thinning` includes the agreement test and listing the thinned pixels for
+// the segmentation.
 struct LineTiming {
   double integral = 0, gradients = 0, thinning = 0, segmentation = 0, cleanup = 0, total = 0;  // ms
 };

@@ -163,6 +163,7 @@ KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_abo
         (forward_above[x - 1] & 8) >> 3 | (forward_above[x] & 4) >> 1 | (forward_above[x + 1] & 2) << 1 |
         (forward[x - 1] & 1) << 3 | forward[x] << 4);
     agreeing[x] = bits;
+    // The bits counted by halves in byte lanes: std::popcount would not vectorise.
     const auto pairs = static_cast<std::uint8_t>(bits - (bits >> 1 & 0x55));
     const auto nibbles = static_cast<std::uint8_t>((pairs & 0x33) + (pairs >> 2 & 0x33));
     count[x] = static_cast<std::uint8_t>((nibbles + (nibbles >> 4)) & 0x0f);
@@ -171,13 +172,14 @@ KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_abo
 
 // Still stage 3: a thinned pixel of row y is kept for the segmentation (ridge 1) when
 // it, the neighbours it agrees with and the neighbours those agree with are three
-// pixels or more: its count plus its agreeing neighbours' counts reach 3. A pixel no
-// neighbour agrees with, or one of a pair that agree only with each other, can start
-// no region longer than two pixels, too short for any segment. On Aloe at 640x480
-// they are 29 % of the thinned pixels (the pairs 10 %), and dropping them here,
-// vectorised, saves their region growing. (Such a pixel could still join a region
-// grown from elsewhere, through that region's mean direction: rarely, and rarely a
-// line's.) Byte lanes.
+// pixels or more: its count plus its agreeing neighbours' counts reach 3, that is,
+// its component of agreeing neighbours has three pixels or more. A pixel no
+// neighbour agrees with starts a region of one pixel; a pair that agree only with
+// each other almost never grows past two, too short for any segment (a neighbour of
+// one can join through the pair's mean direction while agreeing with neither: on
+// Aloe at 640x480 32 of 4857 pairs grew, to 9 pixels at most). They are 29 % of the
+// thinned pixels there (the pairs 10 %), and dropping them here, vectorised, saves
+// their region growing. Byte lanes.
 KEYSTONE_ROW_LOOP void prune_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
                                  const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below, int w,
                                  std::uint8_t* __restrict ridge) {
@@ -290,7 +292,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   // comparing against min_gradient.
   float threshold = static_cast<float>(params.min_gradient);
   if (threshold < params.min_gradient) threshold = std::nextafter(threshold, std::numeric_limits<float>::infinity());
-  // The thinned rows: the agreement test of row y waits for row y + 1.
+  // The thinned rows: row y is listed once row y + 2 is thinned.
   RowRing<float> kept_gx(3, w), kept_gy(3, w), kept_magnitude(3, w);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
   const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
@@ -303,8 +305,9 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     prune_row(agreeing.row(y), agree_count.row(y - 1), agree_count.row(y), agree_count.row(y + 1), w, ridge.data());
     list_ridge_row(kept_row(y), ridge.data(), y, map);
   };
-  // Once row y is thinned.
-  const auto agree = [&](int y) {
+  // Once row y is thinned (or, y = h - 1, cleared): the agreement of row y - 1, and
+  // the pruning and listing of row y - 2.
+  const auto after_thinning = [&](int y) {
     agree_forward_row(kept_row(y - 1), kept_row(y), min_cos, w, forward.row(y - 1));
     neighbours_row(forward.row(y - 2), forward.row(y - 1), w, agreeing.row(y - 1), agree_count.row(y - 1));
     if (y >= 3) prune_and_list(y - 2);
@@ -333,13 +336,14 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
       const GradientRow kept = kept_row(y);
       thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, w, kept.gx,
                kept.gy, kept.magnitude);
-      if (y >= 2) agree(y);
+      if (y >= 2) after_thinning(y);
     }
     timing.thinning += stage.lap_ms();
   }
   // Rows 0 and h - 1 have no thinned pixels; row 0's slots were zero until row 3 was thinned.
   clear_columns(kept_row(h - 1), 0, w);
-  agree(h - 1);
+  after_thinning(h - 1);
+  // Row h - 1's count slot still holds row h - 4's counts.
   std::fill(agree_count.row(h - 1), agree_count.row(h - 1) + w, std::uint8_t{0});
   prune_and_list(h - 2);
   timing.thinning += stage.lap_ms();
@@ -408,7 +412,8 @@ Fit fit_line(std::span<const Pixel> region, const std::vector<RidgeFeatures>& fe
   Fit f;
   f.segment.p1 = {cx + t0 * ux, cy + t0 * uy};
   f.segment.p2 = {cx + t1 * ux, cy + t1 * uy};
-  f.segment.angle = std::atan2(uy, ux);
+  // + 0.0 turns a -0 into +0, so that a line pointing left gets pi, not -pi.
+  f.segment.angle = std::atan2(uy + 0.0, ux);
   f.segment.length = t1 - t0;
   f.segment.strength = sw / static_cast<double>(region.size());
   f.segment.support = static_cast<int>(region.size());
@@ -524,7 +529,6 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
       std::uint8_t& seed_cell = rank[seed.y * w + seed.x];
       if (seed_cell == 0) continue;
       const std::span<const Pixel> region = grow(seed, seed_cell);
-      if (static_cast<double>(region.size()) < params.min_length * 0.5) continue;
       if (!may_reach(region, params.min_length)) continue;
       const Fit f = fit_line(region, features);
       if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);

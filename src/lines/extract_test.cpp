@@ -42,6 +42,9 @@ TEST(ExtractLines, SquareGivesItsFourSidesWithTheBrightSideOnTheRight) {
     for (const LineSegment& s : lines.segments) {
       EXPECT_GT(s.length, 30) << "scale " << scale;
       EXPECT_NEAR(s.length, std::hypot(s.p2.x - s.p1.x, s.p2.y - s.p1.y), 1e-9);
+      // In (-pi, pi]: the bottom side points left, at pi.
+      EXPECT_GT(s.angle, -std::numbers::pi);
+      EXPECT_LE(s.angle, std::numbers::pi);
       const double turn = std::remainder(s.angle - std::atan2(s.p2.y - s.p1.y, s.p2.x - s.p1.x), 2 * std::numbers::pi);
       EXPECT_NEAR(turn, 0, 1e-9);
       EXPECT_EQ(beside(image, s, 1), 200) << "scale " << scale;
@@ -102,8 +105,9 @@ TEST(ExtractLines, TimesEveryStage) {
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
 // recorded when thinned pixels whose agreeing neighbours and theirs are fewer than
 // three were first dropped, regions first grown breadth first, seeds first binned by
-// absolute strength and the cleanup's ties first ordered by end point; speed work
-// that keeps every operation that decides or rounds keeps them to the last bit.
+// absolute strength, the cleanup's ties first ordered by end point and lines pointing
+// left first given pi rather than -pi; speed work that keeps every operation that
+// decides or rounds keeps them to the last bit.
 TEST(ExtractLines, AloeOutputIsPinned) {
   const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
@@ -123,9 +127,9 @@ TEST(ExtractLines, AloeOutputIsPinned) {
     double x1, y1, x2, y2;
     int support;
   };
-  for (const Pinned& p : {Pinned{0, 11.000000, 540.000000, 1.000000, 540.000000, 11},
-                          Pinned{357, 367.918741, 121.704725, 379.841391, 118.423651, 13},
-                          Pinned{713, 223.003923, 549.759832, 205.999213, 549.847621, 18}}) {
+  for (const Pinned& p : {Pinned{0, 465.998743, 447.543646, 412.999026, 447.421091, 54},
+                          Pinned{357, 283.955833, 55.816823, 293.862140, 53.428246, 11},
+                          Pinned{713, 616.000000, 518.000000, 601.000000, 518.000000, 16}}) {
     const LineSegment& s = segments[p.index];
     EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
     EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
