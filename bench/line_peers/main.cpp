@@ -16,10 +16,12 @@
 // repeated / evaluated over all scenes). --min-length L evaluates only left segments at
 // least L px long (the right sets are kept whole), to compare the detectors on
 // segments of like length (their own minimum lengths differ: Keystone 10, FLD 10,
-// LSD none). --speed RUNS also times the three on every left view resized to 640x480
-// (cv::resize, INTER_AREA, as the benchmark's image): thread CPU time, median of RUNS
-// runs, then each peer's time over Keystone's per scene and the median of those
-// ratios over the scenes. Exit codes: 0 done, 2 bad input (missing
+// LSD none). --speed RUNS also times the three on every left view resized to 640x480,
+// the benchmark's size (the gray view, cv::resize: INTER_AREA where it shrinks, as
+// the benchmark's image does, INTER_LINEAR where it grows, since INTER_AREA would
+// enlarge it by repeating pixels into stairs; most views of v2 and 2005-2006 grow):
+// thread CPU time, median of RUNS runs, then each peer's time over Keystone's per
+// scene and the median of those ratios over the scenes. Exit codes: 0 done, 2 bad input (missing
 // data root, no scenes, unreadable file; one line on stderr), 1 internal error.
 //
 // Detectors: keystone::extract_lines(LineParams{}); cv::createLineSegmentDetector(
@@ -50,7 +52,7 @@
 #include "keystone/io.hpp"
 #include "keystone/line_evaluate.hpp"
 #include "keystone/lines.hpp"
-#include "peer_timing.hpp"
+#include "peer_programs.hpp"
 
 namespace fs = std::filesystem;
 using keystone::Gray8;
@@ -103,18 +105,13 @@ class Detectors {
   cv::Ptr<cv::ximgproc::FastLineDetector> fld_;
 };
 
-// The left view resized to the benchmark's 640x480.
+// The left view resized to the benchmark's 640x480 (see the header comment).
 Image<Gray8> at_benchmark_size(const Image<Gray8>& gray) {
   Image<Gray8> out(640, 480, 0);
   cv::Mat resized(out.height(), out.width(), CV_8UC1, out.data(), static_cast<std::size_t>(out.width()));
-  cv::resize(as_mat(gray), resized, resized.size(), 0, 0, cv::INTER_AREA);
+  const bool shrinks = gray.width() >= out.width() && gray.height() >= out.height();
+  cv::resize(as_mat(gray), resized, resized.size(), 0, 0, shrinks ? cv::INTER_AREA : cv::INTER_LINEAR);
   return out;
-}
-
-double median(std::vector<double> values) {
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
 }
 
 struct Cell {
@@ -220,10 +217,10 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
     }
     speed = {{"runs", speed_runs},
              {"size", "640x480"},
-             {"median_ratio_lsd", median(lsd_ratios)},
-             {"median_ratio_fld", median(fld_ratios)}};
-    std::printf("%-28s %9s %9s %9s %9.2f %9.2f\n", "median ratio over scenes", "", "", "", median(lsd_ratios),
-                median(fld_ratios));
+             {"median_ratio_lsd", keystone::bench::median(lsd_ratios)},
+             {"median_ratio_fld", keystone::bench::median(fld_ratios)}};
+    std::printf("%-28s %9s %9s %9s %9.2f %9.2f\n", "median ratio over scenes", "", "", "", keystone::bench::median(lsd_ratios),
+                keystone::bench::median(fld_ratios));
   }
 
   if (!json_path.empty()) {
@@ -266,7 +263,9 @@ int main(int argc, char** argv) {
   app.add_option("--speed", speed_runs, "also time the three at 640x480, median of this many runs (0: no timing)")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const int code = keystone::bench::parse_command_line(app, argc, argv, "keystone_line_peers"); code >= 0) {
+    return code;
+  }
   try {
     return run(data, layouts, json_path, max_distance, max_angle_deg, min_length, speed_runs);
   } catch (const keystone::InputError& e) {

@@ -49,7 +49,7 @@
 #include "keystone/image.hpp"
 #include "keystone/io.hpp"
 #include "keystone/line_stereo.hpp"
-#include "peer_timing.hpp"
+#include "peer_programs.hpp"
 #include "svg_plot.hpp"
 
 namespace fs = std::filesystem;
@@ -153,12 +153,6 @@ nlohmann::json metrics_json(const DisparityMetrics& m) {
           {"bad2", m.bad2},           {"bad4", m.bad4},           {"mae", m.mae}};
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 std::vector<fs::path> kitti_frames(const fs::path& drive, int step) {
   std::vector<fs::path> frames;
   const fs::path left = drive / "image_00" / "data";
@@ -235,10 +229,10 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
   for (std::size_t k = 0; k < all.size(); ++k) {
     const DisparityMetrics p = pools[k].pooled();
     std::printf("%-15s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %10.1f %14.3f\n", all[k].name, 100 * p.density,
-                100 * p.bad1, 100 * p.bad2, 100 * p.bad4, p.mae, total_ms[k], median(ratios[k]));
+                100 * p.bad1, 100 * p.bad2, 100 * p.bad4, p.mae, total_ms[k], keystone::bench::median(ratios[k]));
     overall[all[k].name] = metrics_json(p);
     overall[all[k].name]["total_ms"] = total_ms[k];
-    overall[all[k].name]["median_time_ratio_to_bm"] = median(ratios[k]);
+    overall[all[k].name]["median_time_ratio_to_bm"] = keystone::bench::median(ratios[k]);
   }
   report["overall"] = overall;
   write_text(args.json, report.dump(2) + "\n");
@@ -332,8 +326,10 @@ int main(int argc, char** argv) {
   app.add_flag("--shake", args.shake, "also run the shake experiment");
   app.add_option("--shake-json", args.shake_json, "write the shake table as JSON here");
   app.add_option("--shake-plot", args.shake_plot, "write the shake figure as SVG here");
+  if (const int code = keystone::bench::parse_command_line(app, argc, argv, "keystone_stereo_peers"); code >= 0) {
+    return code;
+  }
   try {
-    app.parse(argc, argv);
     cv::setNumThreads(1);
     const fs::path root = args.data.empty() ? data_root() : fs::path(args.data);
     std::vector<LoadedScene> scenes;
@@ -347,8 +343,6 @@ int main(int argc, char** argv) {
     require(!scenes.empty() || !kitti.empty(), root.string() + ": no Middlebury scenes and no KITTI frames found");
     compare(args, scenes, kitti);
     if (args.shake) shake(args, scenes);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
   } catch (const InputError& e) {
     std::fprintf(stderr, "keystone_stereo_peers: %s\n", e.what());
     return 2;
