@@ -21,8 +21,9 @@
 // the benchmark's image does, INTER_LINEAR where it grows, since INTER_AREA would
 // enlarge it by repeating pixels into stairs; most views of v2 and 2005-2006 grow):
 // thread CPU time, median of RUNS runs, then each peer's time over Keystone's per
-// scene and the median of those ratios over the scenes. Exit codes: 0 done, 2 bad input (missing
-// data root, no scenes, unreadable file; one line on stderr), 1 internal error.
+// scene and the median of those ratios over the scenes. Exit codes: 0 done, 2 bad
+// input (missing data root, no scenes, unreadable file, bad option; one line on
+// stderr), 1 internal error.
 //
 // Detectors: keystone::extract_lines(LineParams{}); cv::createLineSegmentDetector(
 // cv::LSD_REFINE_STD); cv::ximgproc::createFastLineDetector() (length_threshold 10,
@@ -177,8 +178,9 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
       const Image<Gray8> resized = at_benchmark_size(left);
       std::array<double, kDetectorCount>& ms = times.emplace_back();
       for (int d = 0; d < kDetectorCount; ++d) {
-        ms[static_cast<std::size_t>(d)] = keystone::bench::median_cpu_ms(speed_runs, [&] { detectors.run(d, resized); });
-        row["ms_640x480"][kDetectors[d]] = ms[static_cast<std::size_t>(d)];
+        double& t = ms[static_cast<std::size_t>(d)];
+        t = keystone::bench::median_cpu_ms(speed_runs, [&] { detectors.run(d, resized); });
+        row["ms_640x480"][kDetectors[d]] = t;
       }
     }
     std::printf("\n");
@@ -215,12 +217,12 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
       std::printf("%-28s %9.2f %9.2f %9.2f %9.2f %9.2f\n", scenes[i].name.c_str(), ms[0], ms[1], ms[2],
                   lsd_ratios.back(), fld_ratios.back());
     }
+    const double lsd_median = keystone::bench::median(lsd_ratios), fld_median = keystone::bench::median(fld_ratios);
     speed = {{"runs", speed_runs},
              {"size", "640x480"},
-             {"median_ratio_lsd", keystone::bench::median(lsd_ratios)},
-             {"median_ratio_fld", keystone::bench::median(fld_ratios)}};
-    std::printf("%-28s %9s %9s %9s %9.2f %9.2f\n", "median ratio over scenes", "", "", "", keystone::bench::median(lsd_ratios),
-                keystone::bench::median(fld_ratios));
+             {"median_ratio_lsd", lsd_median},
+             {"median_ratio_fld", fld_median}};
+    std::printf("%-28s %9s %9s %9s %9.2f %9.2f\n", "median ratio over scenes", "", "", "", lsd_median, fld_median);
   }
 
   if (!json_path.empty()) {

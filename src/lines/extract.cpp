@@ -181,8 +181,8 @@ KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_abo
 // thinned pixels there (the pairs 10 %), and dropping them here, vectorised, saves
 // their region growing. Byte lanes.
 KEYSTONE_ROW_LOOP void prune_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
-                                 const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below, int w,
-                                 std::uint8_t* __restrict ridge) {
+                                 const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below,
+                                 int w, std::uint8_t* __restrict ridge) {
   for (int x = 1; x + 1 < w; ++x) {
     const std::uint8_t a = agreeing[x];
     // The count of the neighbour at bit k if this pixel agrees with it, else 0.

@@ -46,6 +46,11 @@ double quantile(const std::array<std::uint32_t, 256>& hist, double total, double
   return 255.0;
 }
 
+// The 8-bit level nearest to a mapped one.
+std::uint8_t nearest_level(double level) {
+  return static_cast<std::uint8_t>(std::clamp(std::lround(level), 0L, 255L));
+}
+
 ColorCorrection::LevelMap identity_levels() {
   ColorCorrection::LevelMap levels{};
   for (std::size_t v = 0; v < levels.size(); ++v) levels[v] = static_cast<std::uint8_t>(v);
@@ -66,7 +71,7 @@ ColorCorrection::LevelMap matched_levels(const std::array<std::uint32_t, 256>& r
     right_below += right[v];
     while (l < 256 && (left_below + left[l] < target || left[l] == 0)) left_below += left[l++];
     const double level = l < 256 ? static_cast<double>(l) + (target - left_below) / left[l] - 0.5 : 255.0;
-    levels[v] = static_cast<std::uint8_t>(std::clamp(std::lround(level), 0L, 255L));
+    levels[v] = nearest_level(level);
   }
   return levels;
 }
@@ -127,8 +132,8 @@ Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorre
   } else {
     for (std::size_t c = 0; c < 3; ++c) {
       for (int v = 0; v < 256; ++v) {
-        const double mapped = correction.channels[c].gain * v + correction.channels[c].offset;
-        lut[c][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(std::clamp(std::lround(mapped), 0L, 255L));
+        const ChannelMap& map = correction.channels[c];
+        lut[c][static_cast<std::size_t>(v)] = nearest_level(map.gain * v + map.offset);
       }
     }
   }
