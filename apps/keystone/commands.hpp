@@ -67,7 +67,7 @@ struct LineStereoOptions {
   LineStereoParams validated() const;
 
  private:
-  double min_angle_degrees_ = 0;
+  double min_angle_degrees_ = 0, min_edge_angle_degrees_ = 0;
 };
 
 // The frames of a sequence: the images of a folder, or the files a glob matches,

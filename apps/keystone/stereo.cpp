@@ -59,11 +59,16 @@ void LineStereoOptions::add_to(CLI::App& cmd, bool with_range) {
       ->capture_default_str();
   cmd.add_option("--min-gradient", params.lines.min_gradient, "weakest edge kept, gray levels")->capture_default_str();
   cmd.add_option("--min-length", params.lines.min_length, "shortest segment kept, px")->capture_default_str();
+  min_edge_angle_degrees_ = params.lines.min_edge_angle / kDegree;
+  cmd.add_option("--min-edge-angle", min_edge_angle_degrees_,
+                 "edge pixels closer to horizontal than this are not extracted, degrees")
+      ->capture_default_str();
 }
 
 LineStereoParams LineStereoOptions::validated() const {
   LineStereoParams p = params;
   p.min_angle = min_angle_degrees_ * kDegree;
+  p.lines.min_edge_angle = min_edge_angle_degrees_ * kDegree;
   p.validate();
   return p;
 }

@@ -41,6 +41,10 @@ struct LineParams {
   // Pixels join a line-support region while their gradient orientation is within
   // this angle of the region's (radians); 22.5 degrees as in LSD.
   double angle_tolerance = std::numbers::pi / 8;
+  // Thinned pixels whose edge runs within this angle of horizontal (radians) are
+  // dropped, 0 keeps every one. A stereo matcher on horizontal scanlines has no use
+  // for near-horizontal segments: it sets this to save growing them.
+  double min_edge_angle = 0;
   // Shortest segment reported, in pixels.
   double min_length = 10.0;
   // A region whose pixels spread more than this across the fitted line (rms, px)

@@ -22,6 +22,7 @@ void LineParams::validate() const {
   require(angle_tolerance > 0 && angle_tolerance < std::numbers::pi / 2, "lines: angle_tolerance must be in (0, pi/2)");
   require(min_length >= 2, "lines: min_length must be at least 2");
   require(max_width > 0, "lines: max_width must be positive");
+  require(min_edge_angle >= 0 && min_edge_angle < std::numbers::pi / 2, "lines: min_edge_angle must be in [0, pi/2)");
   require(merge_angle >= 0 && merge_angle < std::numbers::pi / 4, "lines: merge_angle must be in [0, pi/4)");
   require(merge_distance >= 0 && merge_gap >= 0, "lines: merge_distance and merge_gap must be non-negative");
 }
@@ -97,12 +98,14 @@ void clear_columns(GradientRow g, int from, int to) {
 
 // Stage 3 on row y: a pixel stays where its magnitude reaches the threshold and
 // peaks across the edge (the gradient direction quantised to 0, 45, 90 or 135
-// degrees; strict on one side so that a plateau two pixels wide keeps one). A pixel
+// degrees; strict on one side so that a plateau two pixels wide keeps one), and
+// where |gx| >= min_sin m, its edge at least min_edge_angle off horizontal. A pixel
 // that stays keeps its gradient in `kept`, one that does not gets zeros. Branch-free,
 // so that it vectorises. Columns 0 and w - 1 are left alone.
 KEYSTONE_ROW_LOOP void thin_row(const float* __restrict gx, const float* __restrict gy, const float* __restrict m,
-                                const float* __restrict above, const float* __restrict below, float threshold, int w,
-                                float* __restrict kept_gx, float* __restrict kept_gy, float* __restrict kept_m) {
+                                const float* __restrict above, const float* __restrict below, float threshold,
+                                float min_sin, int w, float* __restrict kept_gx, float* __restrict kept_gy,
+                                float* __restrict kept_m) {
   for (int x = 1; x + 1 < w; ++x) {
     const float ax = std::abs(gx[x]), ay = std::abs(gy[x]);
     const bool horizontal = ay * 128 <= ax * 53;  // within 22.5 degrees of horizontal
@@ -118,7 +121,8 @@ KEYSTONE_ROW_LOOP void thin_row(const float* __restrict gx, const float* __restr
     const float steep_behind = vertical ? up : diagonal_behind;
     const float ahead = horizontal ? right : steep_ahead;
     const float behind = horizontal ? left : steep_behind;
-    const float stays = static_cast<float>((m[x] >= threshold) & (m[x] >= ahead) & (m[x] > behind));
+    const float stays =
+        static_cast<float>((m[x] >= threshold) & (ax >= min_sin * m[x]) & (m[x] >= ahead) & (m[x] > behind));
     kept_gx[x] = gx[x] * stays;
     kept_gy[x] = gy[x] * stays;
     kept_m[x] = m[x] * stays;
@@ -296,6 +300,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   RowRing<float> kept_gx(3, w), kept_gy(3, w), kept_magnitude(3, w);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
   const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
+  const auto min_sin = static_cast<float>(std::sin(params.min_edge_angle));
   // The forward agreement of row y waits for row y + 1, the pruning of row y for the
   // agreement of row y + 1. Columns 0 and w - 1 and rows 0 and h - 1 agree with
   // nothing: zeros.
@@ -334,8 +339,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     timing.gradients += stage.lap_ms();
     for (int y = std::max(first - 1, 1); y < std::min(end - 1, h - 1); ++y) {
       const GradientRow kept = kept_row(y);
-      thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, w, kept.gx,
-               kept.gy, kept.magnitude);
+      thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, min_sin, w,
+               kept.gx, kept.gy, kept.magnitude);
       if (y >= 2) after_thinning(y);
     }
     timing.thinning += stage.lap_ms();

@@ -94,6 +94,31 @@ TEST(ExtractLines, EdgesAtEveryAngleGiveTheirDirection) {
   }
 }
 
+// With min_edge_angle at 10 degrees, edges within 5 degrees of horizontal give no
+// segment, and edges 20 degrees or more off it (the stereo matcher's min_angle) are
+// extracted as without it.
+TEST(ExtractLines, MinEdgeAngleDropsNearHorizontalEdgesOnly) {
+  LineParams params;
+  params.min_edge_angle = 10.0 * std::numbers::pi / 180;
+  int dropped = 0, kept = 0;
+  for (int step = 0; step < 72; ++step) {
+    const double normal_angle = step * 2 * std::numbers::pi / 72 + 0.01;
+    const double off_horizontal = std::abs(std::remainder(normal_angle - std::numbers::pi / 2, std::numbers::pi));
+    const std::vector<LineSegment> segments = extract_lines(edge_image(normal_angle), params).segments;
+    if (off_horizontal <= 5.0 * std::numbers::pi / 180) {
+      EXPECT_TRUE(segments.empty()) << "step " << step;
+      ++dropped;
+    } else if (off_horizontal >= 20.0 * std::numbers::pi / 180) {
+      const std::vector<LineSegment> all = extract_lines(edge_image(normal_angle)).segments;
+      ASSERT_EQ(segments.size(), all.size()) << "step " << step;
+      for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(segments[i].support, all[i].support) << "step " << step;
+      ++kept;
+    }
+  }
+  EXPECT_EQ(dropped, 4);
+  EXPECT_GT(kept, 40);
+}
+
 TEST(ExtractLines, TimesEveryStage) {
   const LineTiming t = extract_lines(square_image()).timing;
   for (const double ms : {t.integral, t.gradients, t.thinning, t.segmentation, t.cleanup}) {

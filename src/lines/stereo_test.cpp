@@ -224,6 +224,8 @@ TEST(LineStereo, RefusesImagesOfDifferentSizesAndBadParameters) {
   refused([](LineStereoParams& p) { p.min_votes = 0; });
   refused([](LineStereoParams& p) { p.side_width = 0; });
   refused([](LineStereoParams& p) { p.lines.min_length = 0; });
+  refused([](LineStereoParams& p) { p.lines.min_edge_angle = -0.1; });
+  refused([](LineStereoParams& p) { p.lines.min_edge_angle = std::numbers::pi / 2; });
   refused([](LineStereoParams& p) { p.max_paint_difference = -1; });
 }
 
