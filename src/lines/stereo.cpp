@@ -126,6 +126,7 @@ struct RowLine {
   double y_min = 0, y_max = 0;
   double x0 = 0, y0 = 0, dxdy = 0;  // x(y) = x0 + (y - y0) dxdy
   double side_offset = 0;           // horizontal distance from the line to the near edge of a side box
+  double angle = 0;                 // the segment's direction, LineSegment::angle
   double x_at(double y) const { return x0 + (y - y0) * dxdy; }
   // Where the line meets the scanline of left row y in a view offset by o, the
   // points (x, y - o.at(x)).
@@ -146,6 +147,7 @@ std::vector<RowLine> row_lines(const std::vector<LineSegment>& segments, const L
     r.usable = true;
     r.y_min = std::min(s.p1.y, s.p2.y), r.y_max = std::max(s.p1.y, s.p2.y);
     r.x0 = s.p1.x, r.y0 = s.p1.y, r.dxdy = dx / dy;
+    r.angle = s.angle;
     // Clear of the line by side_gap across it, over every row the box spans.
     r.side_offset = p.side_gap / sin_angle + p.side_half_height * std::abs(r.dxdy);
   }
@@ -157,6 +159,7 @@ struct Crossing {
   int segment = 0;
   double x = 0;
   float west = 0, east = 0;  // mean gray level of the side boxes
+  double angle = 0;          // the segment's direction
 };
 
 class Describer {
@@ -182,7 +185,8 @@ class Describer {
       if (west_end - width_ + 1 < 0 || east_start + width_ > sums_.width()) continue;
       const Rect west{west_end - width_ + 1, row - half_height_, width_, rows};
       const Rect east{east_start, row - half_height_, width_, rows};
-      out.push_back({i, x, static_cast<float>(sums_.box(west)) * norm, static_cast<float>(sums_.box(east)) * norm});
+      out.push_back(
+          {i, x, static_cast<float>(sums_.box(west)) * norm, static_cast<float>(sums_.box(east)) * norm, l.angle});
     }
     std::sort(out.begin(), out.end(), [](const Crossing& a, const Crossing& b) { return a.x < b.x; });
   }
@@ -231,19 +235,16 @@ class ScanlineMatcher {
  public:
   explicit ScanlineMatcher(const LineStereoParams& p) : p_(p) {}
 
-  void match(const std::vector<Crossing>& left, const std::vector<Crossing>& right,
-             const std::vector<LineSegment>& left_segments, const std::vector<LineSegment>& right_segments, double row,
+  void match(const std::vector<Crossing>& left, const std::vector<Crossing>& right, double row,
              std::vector<Vote>& votes) {
     candidates_.clear();
     std::size_t first = 0;
     for (std::size_t i = 0; i < left.size(); ++i) {
       // Right crossings sorted by x: the disparity window is a contiguous run.
       while (first < right.size() && left[i].x - right[first].x > p_.max_disparity) ++first;
-      const LineSegment& a = left_segments[static_cast<std::size_t>(left[i].segment)];
       for (std::size_t j = first; j < right.size() && left[i].x - right[j].x >= p_.min_disparity; ++j) {
-        const LineSegment& b = right_segments[static_cast<std::size_t>(right[j].segment)];
         // Angles lie in (-pi, pi]: their difference, wrapped, in [0, pi].
-        const double difference = std::abs(a.angle - b.angle);
+        const double difference = std::abs(left[i].angle - right[j].angle);
         const double turn = std::min(difference, 2 * std::numbers::pi - difference);
         if (turn > p_.max_angle_difference) continue;
         const double west = std::abs(left[i].west - right[j].west), east = std::abs(left[i].east - right[j].east);
@@ -424,15 +425,21 @@ std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const
   return out;
 }
 
-// Bilinear sample; (x, y) must lie inside the image with a pixel to spare.
-[[gnu::always_inline]] inline float sample(ImageView<const Gray8> image, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const auto fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+// The right view's columns c0, c0 + 1, ... (clamped to the image) interpolated
+// between rows floor(yr) and floor(yr) + 1, yr in [0, height - 1): a row segment's
+// bilinear samples, each the next column's value fx of the way to the one after.
+// Along a dozen pixels beside a line the offset's slope moves the rows by a small
+// fraction of a pixel, so one yr serves the segment.
+void interpolated_columns(ImageView<const Gray8> image, int c0, int count, double yr, std::vector<float>& out) {
+  const int y0 = static_cast<int>(std::floor(yr));
+  const auto fy = static_cast<float>(yr - y0);
   const Gray8* r0 = image.row(y0);
-  const Gray8* r1 = image.row(y0 + 1);
-  const float top = r0[x0] + fx * static_cast<float>(r0[x0 + 1] - r0[x0]);
-  const float bottom = r1[x0] + fx * static_cast<float>(r1[x0 + 1] - r1[x0]);
-  return top + fy * (bottom - top);
+  const Gray8* r1 = image.row(std::min(y0 + 1, image.height() - 1));
+  out.resize(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    const int x = std::clamp(c0 + k, 0, image.width() - 1);
+    out[static_cast<std::size_t>(k)] = r0[x] + fy * static_cast<float>(r1[x] - r0[x]);
+  }
 }
 
 // How well the pixels across a matched segment agree between the views at the
@@ -447,17 +454,24 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
   const double span = m.left_bottom.y - m.left_top.y;
   double sl = 0, sr = 0, sll = 0, srr = 0, slr = 0;
   int n = 0;
+  std::vector<float> columns;
   for (int y = static_cast<int>(std::ceil(m.left_top.y)); y <= static_cast<int>(std::floor(m.left_bottom.y)); ++y) {
     const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
     const double d = m.disparity_top + t * (m.disparity_bottom - m.disparity_top);
     if (y < 0 || y >= left.height()) continue;
     const int centre = static_cast<int>(std::lround(a.x_at(y)));
-    for (int x = centre + from; x <= centre + to; ++x) {
-      const double xr = x - d, yr = y - offset.at(xr);
-      if (x < 0 || x >= left.width() || xr < 0 || xr + 1 >= right.width() || yr < 0 || yr + 1 >= right.height()) {
-        continue;
-      }
-      const double l = left(x, y), r = sample(right, xr, yr);
+    const int x0 = std::max(centre + from, 0), x1 = std::min(centre + to, left.width() - 1);
+    const double yr = y - offset.at(centre - d);
+    if (x0 > x1 || yr < 0 || yr + 1 >= right.height()) continue;
+    // Right pixel x - d lies fx past column x - c.
+    const int c = static_cast<int>(std::floor(x0 - d)) - x0;
+    const auto fx = static_cast<float>(x0 - d - (x0 + c));
+    interpolated_columns(right, x0 + c, x1 - x0 + 2, yr, columns);
+    for (int x = x0; x <= x1; ++x) {
+      const double xr = x - d;
+      if (xr < 0 || xr + 1 >= right.width()) continue;
+      const float* v = columns.data() + (x - x0);
+      const double l = left(x, y), r = v[0] + fx * (v[1] - v[0]);
       sl += l, sr += r, sll += l * l, srr += r * r, slr += l * r;
       ++n;
     }
@@ -470,21 +484,52 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
   m.bias = (sl - m.gain * sr) / n;
 }
 
-// Whether left pixel (x, y) looks alike in the right view at disparity d, the right
-// view mapped by the match's gain and bias: a Birchfield-Tomasi dissimilarity, the
-// distance from the left level to the range the right row spans at xr and halfway
-// from xr to its samples at xr - 1/2 and xr + 1/2. Outside the right view: yes.
-bool looks_alike(const LineMatch& m, int x, int y, double d, ImageView<const Gray8> left,
-                 ImageView<const Gray8> right, const VerticalOffset& offset, double max_difference) {
-  const double xr = x - d, yr = y - offset.at(xr);
-  if (xr - 0.5 < 0 || xr + 1.5 >= right.width() || yr < 0 || yr + 1 >= right.height()) return true;
-  const double centre = m.gain * sample(right, xr, yr) + m.bias;
-  const double west = 0.5 * (centre + m.gain * sample(right, xr - 0.5, yr) + m.bias);
-  const double east = 0.5 * (centre + m.gain * sample(right, xr + 0.5, yr) + m.bias);
-  const double low = std::min({centre, west, east}), high = std::max({centre, west, east});
-  const double l = left(x, y);
-  return std::max({0.0, l - high, low - l}) <= max_difference;
-}
+// Where the left pixels x0, x0 + 1, ... of a row look alike in the right view at
+// disparity d: the range of right levels each one's Birchfield-Tomasi dissimilarity
+// measures against, spanned at xr = x - d and halfway from xr to the samples at
+// xr - 1/2 and xr + 1/2.
+class RightRanges {
+ public:
+  // Pixels x0 .. x0 + count - 1 of left row y.
+  void fill(ImageView<const Gray8> right, int x0, int count, int y, double d, const VerticalOffset& offset) {
+    const double first = x0 - d, yr = y - offset.at(first + 0.5 * (count - 1));
+    low_.resize(static_cast<std::size_t>(count));
+    high_.resize(static_cast<std::size_t>(count));
+    inside_.assign(static_cast<std::size_t>(count), 0);
+    if (yr < 0 || yr + 1 >= right.height()) return;
+    // Every sample lies fx past a column, the first's past c0.
+    const int c0 = static_cast<int>(std::floor(first - 0.5));
+    const auto fx = static_cast<float>(first - 0.5 - c0);
+    interpolated_columns(right, c0, count + 2, yr, columns_);
+    for (int k = 0; k < count; ++k) {
+      const float* v = columns_.data() + k;
+      const float west_sample = v[0] + fx * (v[1] - v[0]), east_sample = v[1] + fx * (v[2] - v[1]);
+      // xr lies half a pixel east of xr - 1/2: in the first column pair or the second.
+      const float centre = fx < 0.5f ? v[0] + (fx + 0.5f) * (v[1] - v[0]) : v[1] + (fx - 0.5f) * (v[2] - v[1]);
+      const float west = 0.5f * (centre + west_sample), east = 0.5f * (centre + east_sample);
+      const auto i = static_cast<std::size_t>(k);
+      low_[i] = std::min({centre, west, east});
+      high_[i] = std::max({centre, west, east});
+      const double xr = first + k;
+      inside_[i] = xr - 0.5 >= 0 && xr + 1.5 < right.width();
+    }
+  }
+
+  // Whether the k-th pixel, of level l, is within max_difference of its range mapped
+  // by left = gain right + bias. Outside the right view: yes.
+  bool alike(int k, double l, double gain, double bias, double max_difference) const {
+    const auto i = static_cast<std::size_t>(k);
+    if (!inside_[i]) return true;
+    // The map is a line: the range's ends map to the mapped range's ends.
+    const double mapped_low = gain * (gain >= 0 ? low_[i] : high_[i]) + bias;
+    const double mapped_high = gain * (gain >= 0 ? high_[i] : low_[i]) + bias;
+    return std::max({0.0, l - mapped_high, mapped_low - l}) <= max_difference;
+  }
+
+ private:
+  std::vector<float> columns_, low_, high_;
+  std::vector<std::uint8_t> inside_;
+};
 
 // Disparity along each matched segment and paint_width pixels on each side that
 // lies on its surface. Beside an occluding edge the edge pixels belong to both
@@ -495,6 +540,7 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
            ImageView<const Gray8> right_image, const VerticalOffset& offset, const LineStereoParams& p,
            Image<GrayF>& disparity, Image<GrayF>& confidence) {
   const int w = disparity.width(), h = disparity.height();
+  RightRanges ranges;
   for (const LineMatch& m : matches) {
     const RowLine& a = left[static_cast<std::size_t>(m.left)];
     const double span = m.left_bottom.y - m.left_top.y;
@@ -517,10 +563,13 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
         x0 = static_cast<int>(std::ceil(line_max + p.occluding_clearance));
         x1 = x0 + p.paint_width;
       }
-      for (int x = std::max(0, x0); x <= std::min(w - 1, x1); ++x) {
+      const int first = std::max(0, x0), last = std::min(w - 1, x1);
+      if (first > last) continue;
+      ranges.fill(right_image, first, last - first + 1, y, d, offset);
+      for (int x = first; x <= last; ++x) {
         if (confidence(x, y) >= m.confidence) continue;
         const bool own = x >= own_first && x <= own_last;
-        if (!own && !looks_alike(m, x, y, d, left_image, right_image, offset, p.max_paint_difference)) continue;
+        if (!own && !ranges.alike(x - first, left_image(x, y), m.gain, m.bias, p.max_paint_difference)) continue;
         confidence(x, y) = static_cast<float>(m.confidence);
         disparity(x, y) = d;
       }
@@ -560,7 +609,7 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
     left_describer.crossings(row, none, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
     right_describer.crossings(row, result.offset, right_members[static_cast<std::size_t>(k)], right_lines,
                               right_crossings);
-    matcher.match(left_crossings, right_crossings, result.left, result.right, row, votes);
+    matcher.match(left_crossings, right_crossings, row, votes);
   }
   result.matches = select_matches(tally(std::move(votes), params.surface_tolerance), left_lines, right_lines,
                                   result.offset, params);
