@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <numeric>
 #include <span>
 #include <tuple>
 #include <vector>
@@ -552,13 +553,28 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
     double ux, uy;  // unit direction
     double offset;  // of the line from the origin along the normal; growing along the line keeps it
     bool alive;
+    // Whether it grew in the previous pass, and in this one so far: a pair that
+    // neither changed since it was last compared cannot merge now.
+    bool grew_before, grew_now;
     double distance(Point2 p) const { return std::abs(-(p.x - s.p1.x) * uy + (p.y - s.p1.y) * ux); }
     double along(Point2 p) const { return (p.x - s.p1.x) * ux + (p.y - s.p1.y) * uy; }
   };
+  // By direction, once: merging keeps the longer line's direction, and erasing keeps
+  // the order. Ties go by end point, so that no sort's own order decides the merges.
+  // The segments are large: their indices are sorted.
+  std::vector<std::uint32_t> order(segments.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t i, std::uint32_t j) {
+    const LineSegment& a = segments[i];
+    const LineSegment& b = segments[j];
+    return std::tie(a.angle, a.p1.x, a.p1.y, a.p2.x, a.p2.y) < std::tie(b.angle, b.p1.x, b.p1.y, b.p2.x, b.p2.y);
+  });
   std::vector<Oriented> lines;
-  for (const LineSegment& s : segments) {
+  lines.reserve(segments.size());
+  for (const std::uint32_t i : order) {
+    const LineSegment& s = segments[i];
     const double ux = std::cos(s.angle), uy = std::sin(s.angle);
-    lines.push_back({s, ux, uy, -s.p1.x * uy + s.p1.y * ux, true});
+    lines.push_back({s, ux, uy, -s.p1.x * uy + s.p1.y * ux, true, true, false});
   }
   // Lines within merge_angle of each other are many where edges run along the image
   // axes, and most lie far apart: the end point p of b within merge_distance of a's
@@ -586,12 +602,6 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
     a.s.length = t1 - t0;
     return true;
   };
-  // By direction, once: merging keeps the longer line's direction, and erasing keeps
-  // the order. Ties go by end point, so that no sort's own order decides the merges.
-  std::sort(lines.begin(), lines.end(), [](const Oriented& a, const Oriented& b) {
-    return std::tie(a.s.angle, a.s.p1.x, a.s.p1.y, a.s.p2.x, a.s.p2.y) <
-           std::tie(b.s.angle, b.s.p1.x, b.s.p1.y, b.s.p2.x, b.s.p2.y);
-  });
   bool merged = true;
   while (merged) {
     merged = false;
@@ -603,14 +613,17 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
         const std::size_t j = i + step < n ? i + step : i + step - n;
         const double turn = lines[j].s.angle - lines[i].s.angle + (j < i ? 2 * std::numbers::pi : 0.0);
         if (turn > params.merge_angle) break;
-        if (!may_touch(lines[i], lines[j], turn)) continue;
+        const bool changed = lines[i].grew_before || lines[j].grew_before || lines[i].grew_now || lines[j].grew_now;
+        if (!changed || !may_touch(lines[i], lines[j], turn)) continue;
         Oriented& a = lines[i].s.length >= lines[j].s.length ? lines[i] : lines[j];
         Oriented& b = &a == &lines[i] ? lines[j] : lines[i];
         if (!a.alive || !b.alive || !absorb(a, b)) continue;
+        a.grew_now = true;
         b.alive = false;
         merged = true;
       }
     }
+    for (Oriented& l : lines) l.grew_before = l.grew_now, l.grew_now = false;
   }
   segments.clear();
   for (const Oriented& l : lines) segments.push_back(l.s);
