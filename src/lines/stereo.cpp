@@ -37,26 +37,30 @@ void LineStereoParams::validate() const {
 
 namespace {
 
-// The vertical offset (left y - right y) of the columns [x0, x1) of the two views:
-// the derivatives of their row-mean profiles (flat rows say nothing about vertical
-// alignment) correlated over +-max_dy rows, the peak refined by a parabola. score
-// receives the peak correlation.
-double column_offset(ImageView<const Gray8> left, ImageView<const Gray8> right, int max_dy, int x0, int x1,
-                     double& score) {
-  const auto profile = [&](ImageView<const Gray8> image) {
-    std::vector<double> d(static_cast<std::size_t>(image.height() - 1));
-    double previous = 0;
-    for (int y = 0; y < image.height(); ++y) {
-      const Gray8* p = image.row(y);
-      std::uint64_t sum = 0;
-      for (int x = x0; x < x1; ++x) sum += p[x];
-      const double mean = static_cast<double>(sum) / (x1 - x0);
-      if (y > 0) d[static_cast<std::size_t>(y - 1)] = mean - previous;
-      previous = mean;
-    }
+// The sums of each row's pixels over the columns [x0, x1).
+std::vector<std::uint32_t> row_sums(ImageView<const Gray8> image, int x0, int x1) {
+  std::vector<std::uint32_t> sums(static_cast<std::size_t>(image.height()));
+  for (int y = 0; y < image.height(); ++y) {
+    const Gray8* p = image.row(y);
+    std::uint32_t sum = 0;  // 255 times the width fits: the width is an int
+    for (int x = x0; x < x1; ++x) sum += p[x];
+    sums[static_cast<std::size_t>(y)] = sum;
+  }
+  return sums;
+}
+
+// The vertical offset (left y - right y) of some columns of the two views, from
+// their row sums over those columns: the derivatives of the row profiles (flat rows
+// say nothing about vertical alignment) correlated over +-max_dy rows, the peak
+// refined by a parabola. score receives the peak correlation.
+double profile_offset(const std::vector<std::uint32_t>& left_sums, const std::vector<std::uint32_t>& right_sums,
+                      int max_dy, double& score) {
+  const auto derivative = [](const std::vector<std::uint32_t>& sums) {
+    std::vector<double> d(sums.size() - 1);
+    for (std::size_t y = 1; y < sums.size(); ++y) d[y - 1] = static_cast<double>(sums[y]) - sums[y - 1];
     return d;
   };
-  const std::vector<double> l = profile(left), r = profile(right);
+  const std::vector<double> l = derivative(left_sums), r = derivative(right_sums);
   const int n = static_cast<int>(l.size());
   // Normalised correlation of l(y) with r(y - s) over the rows both cover.
   const auto correlation = [&](int s) {
@@ -97,18 +101,25 @@ VerticalOffset estimate_vertical_offset(ImageView<const Gray8> left, ImageView<c
   offset.centre = 0.5 * (w - 1);
   if (max_dy <= 0 || h < 2 * max_dy + 8) return offset;
   double score = 0;
-  offset.dy = column_offset(left, right, max_dy, 0, w, score);
-  if (w < 16 * kOffsetStrips) return offset;
+  if (w < 16 * kOffsetStrips) {
+    offset.dy = profile_offset(row_sums(left, 0, w), row_sums(right, 0, w), max_dy, score);
+    return offset;
+  }
   // A camera turned about its axis shifts rows more on one side than the other:
-  // the offsets of vertical strips, fitted by a line across the image.
+  // the offsets of vertical strips, fitted by a line across the image. The strips
+  // tile the width, so their row sums add up to the whole width's.
+  std::vector<std::uint32_t> left_all(static_cast<std::size_t>(h), 0), right_all(left_all);
   double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (int k = 0; k < kOffsetStrips; ++k) {
     const int x0 = k * w / kOffsetStrips, x1 = (k + 1) * w / kOffsetStrips;
-    const double dy = column_offset(left, right, max_dy, x0, x1, score);
+    const std::vector<std::uint32_t> l = row_sums(left, x0, x1), r = row_sums(right, x0, x1);
+    for (std::size_t y = 0; y < l.size(); ++y) left_all[y] += l[y], right_all[y] += r[y];
+    const double dy = profile_offset(l, r, max_dy, score);
     if (score < kMinStripScore) continue;
     const double x = 0.5 * (x0 + x1 - 1) - offset.centre;
     sw += score, sx += score * x, sy += score * dy, sxx += score * x * x, sxy += score * x * dy;
   }
+  offset.dy = profile_offset(left_all, right_all, max_dy, score);
   const double spread = sw * sxx - sx * sx;
   if (sw > 0 && spread > 1e-9 * sw * sw) {
     offset.slope = (sw * sxy - sx * sy) / spread;
