@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 #include <vector>
 
 #include "keystone/draw.hpp"
@@ -341,11 +342,27 @@ struct PairTally {
   int west_seen = 0, west_same = 0, east_seen = 0, east_same = 0;
 };
 
-std::vector<PairTally> tally(std::vector<Vote> votes, double surface_tolerance) {
-  std::sort(votes.begin(), votes.end(),
-            [](const Vote& a, const Vote& b) { return a.left != b.left ? a.left < b.left : a.right < b.right; });
+// The indices `order` reordered stably by key(index), keys in [0, keys): a counting sort.
+template <typename Key>
+std::vector<std::uint32_t> counting_sort(const std::vector<std::uint32_t>& order, std::size_t keys, Key key) {
+  std::vector<std::uint32_t> next(keys + 1, 0), out(order.size());
+  for (const std::uint32_t i : order) ++next[key(i) + 1];
+  std::partial_sum(next.begin(), next.end(), next.begin());
+  for (const std::uint32_t i : order) out[next[key(i)]++] = i;
+  return out;
+}
+
+// The votes of each segment pair added up, pairs by left then right segment and each
+// pair's votes in scanline order (two stable counting sorts, least significant first).
+std::vector<PairTally> tally(const std::vector<Vote>& votes, std::size_t left_segments, std::size_t right_segments,
+                             double surface_tolerance) {
+  std::vector<std::uint32_t> order(votes.size());
+  std::iota(order.begin(), order.end(), 0u);
+  order = counting_sort(order, right_segments, [&](std::uint32_t i) { return static_cast<std::size_t>(votes[i].right); });
+  order = counting_sort(order, left_segments, [&](std::uint32_t i) { return static_cast<std::size_t>(votes[i].left); });
   std::vector<PairTally> pairs;
-  for (const Vote& v : votes) {
+  for (const std::uint32_t i : order) {
+    const Vote& v = votes[i];
     if (pairs.empty() || pairs.back().left != v.left || pairs.back().right != v.right) {
       pairs.push_back({v.left, v.right, 0, 0, 0, 0, v.row, v.row, 0, 0, 0, 0});
     }
@@ -622,8 +639,9 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
                               right_crossings);
     matcher.match(left_crossings, right_crossings, row, votes);
   }
-  result.matches = select_matches(tally(std::move(votes), params.surface_tolerance), left_lines, right_lines,
-                                  result.offset, params);
+  const std::vector<PairTally> pairs =
+      tally(votes, result.left.size(), result.right.size(), params.surface_tolerance);
+  result.matches = select_matches(pairs, left_lines, right_lines, result.offset, params);
   std::erase_if(result.matches, [&](LineMatch& m) {
     verify(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.offset, params);
     return m.agreement < params.min_agreement || m.confidence < params.min_confidence;
