@@ -293,6 +293,11 @@ TEST_F(Cli, RegionsWritesTheReport) {
   EXPECT_GE(report.at("right_regions").get<int>(), 1);
   ASSERT_TRUE(report.at("segmentation").is_number_integer());
   EXPECT_GE(report.at("segmentation").get<int>(), 0);
+  // One threshold and one normalisation flag per segmentation; the paper's rule grows
+  // none on normalised views.
+  ASSERT_EQ(report.at("segmentation_thresholds").size(), report.at("segmentations_normalized").size());
+  for (const auto& normalized : report.at("segmentations_normalized")) EXPECT_FALSE(normalized.get<bool>());
+  EXPECT_FALSE(report.at("segmentation_normalized").get<bool>());
 
   const nlohmann::json& matches = report.at("matches");
   ASSERT_TRUE(matches.is_array());

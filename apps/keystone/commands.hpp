@@ -43,6 +43,7 @@ struct RegionOptions {
   double max_disparity = 128;
   double max_dy = 4;
   bool no_color_correction = false;
+  bool no_normalized_segmentations = false;
   std::string color_model = "histogram";
 
   void add_to(CLI::App& cmd);

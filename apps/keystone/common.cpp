@@ -35,13 +35,22 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--max-dy", max_dy, "robot preset: largest vertical offset between matched centroids, pixels")
       ->capture_default_str();
   cmd.add_flag("--no-color-correction", no_color_correction, "skip stage 1");
+  cmd.add_flag("--no-normalized-segmentations", no_normalized_segmentations,
+               "grow no segmentation on the lighting-normalised views");
   cmd.add_option("--color-model", color_model,
                  "stage 1's map: histogram (the two views' histograms matched level by level) or gain-offset "
                  "(the fitted line)")
       ->check(CLI::IsMember({"histogram", "gain-offset"}))
       ->capture_default_str();
-  tune<std::vector<int>>(cmd, "--thresholds", "colour thresholds, one segmentation each (default 4,7,12)",
-                                    [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.color_thresholds = v; });
+  tune<std::vector<int>>(cmd, "--thresholds",
+                         "colour thresholds, one segmentation each (paper preset: 4,7,12; robot: 4,7)",
+                         [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.color_thresholds = v; });
+  tune<std::vector<int>>(cmd, "--normalized-thresholds",
+                         "colour thresholds of segmentations grown on the lighting-normalised views "
+                         "(robot preset: 7; paper: none)",
+                         [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.normalized_thresholds = v; });
+  tune<int>(cmd, "--lighting-radius", "half-width of the box of the lighting normalisation's local mean (default 25)",
+            [](RegionStereoParams& p, const int& v) { p.lighting.radius = v; });
   tune<int>(cmd, "--min-area", "smallest region kept, pixels (default 30)",
                        [](RegionStereoParams& p, const int& v) { p.growing.min_area = v; });
   tune<int>(cmd, "--edge-threshold", "edge strength that stops region growing (default 96)",
@@ -69,6 +78,7 @@ RegionStereoParams RegionOptions::params() const {
   p.color.model = color_model == "gain-offset" ? ColorCorrectionParams::Model::gain_offset
                                                : ColorCorrectionParams::Model::histogram;
   for (const auto& apply : overrides_) apply(p);
+  if (no_normalized_segmentations) p.growing.normalized_thresholds.clear();
   p.validate();
   return p;
 }

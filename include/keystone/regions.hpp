@@ -48,6 +48,7 @@ struct Region {
 // segmentations, a pixel belongs to several regions, one per segmentation.
 struct Segmentation {
   int color_threshold = 0;
+  bool lighting_normalized = false;  // grown on the views' lighting normalisation
   Image<std::int32_t> labels;   // region index, or -1 for barriers and dropped regions
   std::vector<Region> regions;
 };
@@ -56,6 +57,10 @@ struct RegionGrowingParams {
   // One segmentation per threshold: a pixel joins a region while none of its
   // channels differs from the region's running mean colour by more than this.
   std::vector<int> color_thresholds = {4, 7, 12};
+  // More segmentations, one per threshold, grown on both views' lighting
+  // normalisation (normalize_lighting()) within the same barriers: where the light
+  // differs between the views they still agree. None by default (the paper's).
+  std::vector<int> normalized_thresholds;
   // Regions smaller than this carry too little shape to match: dropped.
   int min_area = 30;
   // Regions covering more than this fraction of the image (walls, floor, sky)
@@ -152,6 +157,7 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
 struct RegionStereoParams {
   bool color_correction = true;
   ColorCorrectionParams color;
+  LightingParams lighting;  // for growing.normalized_thresholds
   BlurParams blur;
   EdgeParams edges;
   RegionGrowingParams growing;
@@ -163,7 +169,9 @@ struct RegionStereoParams {
   // Constraints a robot on rectified (or nearly rectified) webcams wants: disparity
   // range 0..max_disparity, a vertical band of max_abs_dy, mutual best, ratio test,
   // similar colour and area, no border regions, signatures within 1 px rms, and dy
-  // within 1 px of the pair's median dy.
+  // within 1 px of the pair's median dy. And segmentations that survive a change of
+  // light: thresholds 4 and 7 on the views as they are, 7 on their lighting
+  // normalisation (three segmentations, as the paper's rule grows).
   static RegionStereoParams robot(double max_disparity = 128, double max_abs_dy = 4);
 
   void validate() const;

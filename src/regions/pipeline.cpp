@@ -22,11 +22,14 @@ RegionStereoParams RegionStereoParams::robot(double max_disparity, double max_ab
   p.constraints.max_signature_rms = 1.0;
   p.constraints.max_pixel_difference = 0.2;
   p.constraints.max_dy_deviation = 1.0;
+  p.growing.color_thresholds = {4, 7};
+  p.growing.normalized_thresholds = {7};
   return p;
 }
 
 void RegionStereoParams::validate() const {
   color.validate();
+  lighting.validate();
   blur.validate();
   edges.validate();
   growing.validate();
@@ -69,6 +72,18 @@ RegionStereoResult region_stereo(ImageView<const Rgb8> left, ImageView<const Rgb
 
   result.left = grow_segmentations(left_blur, left_edges.barrier, params.growing);
   result.right = grow_segmentations(right_blur, right_edges.barrier, params.growing);
+  if (!params.growing.normalized_thresholds.empty()) {
+    RegionGrowingParams normalized = params.growing;
+    normalized.color_thresholds = params.growing.normalized_thresholds;
+    const auto add = [&](ImageView<const Rgb8> blurred, ImageView<const Gray8> barrier, std::vector<Segmentation>& to) {
+      for (Segmentation& s : grow_segmentations(normalize_lighting(blurred, params.lighting), barrier, normalized)) {
+        s.lighting_normalized = true;
+        to.push_back(std::move(s));
+      }
+    };
+    add(left_blur, left_edges.barrier, result.left);
+    add(right_blur, right_edges.barrier, result.right);
+  }
   result.timing.regions = stage.lap_ms();
 
   // The pixel baseline works without simplification; its hulls are drawn and

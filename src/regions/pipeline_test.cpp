@@ -131,6 +131,43 @@ TEST(RegionStereo, RobotParametersKeepOnlySureCorrectMatches) {
   }
 }
 
+// The right camera sees the scene under a light that brightens from 0.6 to 1.4
+// across the image: region growing on the views as they are splits the shapes into
+// bands that differ between the views, and none matches; on their lighting
+// normalisation shapes grow whole, win the choice of segmentation and are matched.
+TEST(RegionStereo, RobotParametersMatchAcrossAChangeOfLight) {
+  std::vector<Shape> shapes = test::standard_shapes();
+  const Image<Rgb8> left = test::render(shapes, false);
+  Image<Rgb8> right = test::render(shapes, true);
+  for (int y = 0; y < right.height(); ++y) {
+    for (int x = 0; x < right.width(); ++x) {
+      const double light = 0.6 + 0.8 * x / (right.width() - 1.0);
+      Rgb8& p = right(x, y);
+      const auto lit = [light](std::uint8_t v) {
+        return static_cast<std::uint8_t>(std::min(255.0, std::round(v * light)));
+      };
+      p = {lit(p.r), lit(p.g), lit(p.b)};
+    }
+  }
+  const RegionStereoParams robot = RegionStereoParams::robot(32, 2);
+  const RegionStereoResult res = region_stereo(left, right, robot);
+  ASSERT_EQ(res.left.size(), 3u);
+  EXPECT_FALSE(res.left[0].lighting_normalized);
+  EXPECT_FALSE(res.left[1].lighting_normalized);
+  EXPECT_TRUE(res.left[2].lighting_normalized);
+  EXPECT_TRUE(res.right[2].lighting_normalized);
+  EXPECT_EQ(res.left[2].color_threshold, 7);
+  EXPECT_EQ(res.best_segmentation, 2);
+  const Checked c = expect_matches_correct(res, shapes);
+  // Near a shape the local mean changes, so the normalised shapes are not quite flat
+  // and some still split; those that grow whole match.
+  EXPECT_GE(c.shapes_matched.size(), 2u);
+  RegionStereoParams plain = robot;
+  plain.growing.normalized_thresholds.clear();
+  const RegionStereoResult without = region_stereo(left, right, plain);
+  EXPECT_TRUE(without.best_matches().empty());
+}
+
 TEST(RegionStereo, TimingFieldsAreNonNegativeAndAddUp) {
   const std::vector<Shape> shapes = test::standard_shapes();
   const Image<Rgb8> left = test::render(shapes, false), right = test::render(shapes, true);
@@ -207,6 +244,12 @@ TEST(RegionStereo, RefusesImagesOfDifferentSizesAndEmptyImages) {
   p = RegionStereoParams::paper();
   p.growing.color_thresholds.clear();
   EXPECT_THROW(region_stereo(a, a, p), InputError);
+  p = RegionStereoParams::robot();
+  p.growing.normalized_thresholds = {300};
+  EXPECT_THROW(region_stereo(a, a, p), InputError);
+  p = RegionStereoParams::robot();
+  p.lighting.radius = 0;
+  EXPECT_THROW(region_stereo(a, a, p), InputError);
   EXPECT_NO_THROW(region_stereo(a, a));
 }
 
@@ -224,6 +267,9 @@ TEST(RegionStereo, PresetsSetTheDocumentedConstraints) {
   EXPECT_TRUE(std::isfinite(robot.constraints.max_color_distance));
   EXPECT_TRUE(std::isfinite(robot.constraints.max_area_ratio));
   EXPECT_TRUE(robot.constraints.skip_border_regions);
+  EXPECT_EQ(robot.growing.color_thresholds, (std::vector<int>{4, 7}));
+  EXPECT_EQ(robot.growing.normalized_thresholds, (std::vector<int>{7}));
+  EXPECT_TRUE(paper.growing.normalized_thresholds.empty());
   EXPECT_NO_THROW(robot.validate());
 }
 

@@ -26,8 +26,11 @@ nlohmann::json regions_report(const RegionStereoResult& result) {
   }
   nlohmann::json correction = nlohmann::json::array();
   for (const ChannelMap& c : result.correction.channels) correction.push_back({{"gain", c.gain}, {"offset", c.offset}});
-  nlohmann::json thresholds = nlohmann::json::array();
-  for (const Segmentation& s : result.left) thresholds.push_back(s.color_threshold);
+  nlohmann::json thresholds = nlohmann::json::array(), normalized = nlohmann::json::array();
+  for (const Segmentation& s : result.left) {
+    thresholds.push_back(s.color_threshold);
+    normalized.push_back(s.lighting_normalized);
+  }
   const RegionStereoTiming& t = result.timing;
   return {{"width", result.width},
           {"height", result.height},
@@ -35,7 +38,9 @@ nlohmann::json regions_report(const RegionStereoResult& result) {
           {"right_regions", rs.regions.size()},
           {"segmentation", result.best_segmentation},
           {"segmentation_threshold", ls.color_threshold},
+          {"segmentation_normalized", ls.lighting_normalized},
           {"segmentation_thresholds", std::move(thresholds)},
+          {"segmentations_normalized", std::move(normalized)},
           {"segmentation_scores", result.segmentation_scores},
           {"color_correction", std::move(correction)},
           {"vertical_offset", result.vertical_offset()},
