@@ -341,6 +341,34 @@ TEST_F(Cli, RegionsWritesJsonToStandardOutputWithoutJsonOption) {
   EXPECT_TRUE(report.at("matches").is_array());
 }
 
+// The robot preset grows its last segmentation on the lighting-normalised views;
+// the flags change which, or drop it, but not both at once.
+TEST_F(Cli, RegionsRobotPresetReportsTheNormalisedSegmentation) {
+  const auto normalized = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {"regions", left_, right_, "--preset", "robot"});
+    const CommandResult run = run_keystone(args);
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    const nlohmann::json report = nlohmann::json::parse(run.out);
+    EXPECT_EQ(report.at("segmentation_thresholds").size(), report.at("segmentations_normalized").size());
+    return std::make_pair(report.at("segmentation_thresholds").get<std::vector<int>>(),
+                          report.at("segmentations_normalized").get<std::vector<bool>>());
+  };
+  EXPECT_EQ(normalized({}), std::make_pair(std::vector<int>{4, 7, 7}, std::vector<bool>{false, false, true}));
+  EXPECT_EQ(normalized({"--normalized-thresholds", "5,9", "--lighting-radius", "10"}),
+            std::make_pair(std::vector<int>{4, 7, 5, 9}, std::vector<bool>{false, false, true, true}));
+  EXPECT_EQ(normalized({"--no-normalized-segmentations"}),
+            std::make_pair(std::vector<int>{4, 7}, std::vector<bool>{false, false}));
+  using Args = std::vector<std::string>;
+  for (const Args& bad : {Args{"--no-normalized-segmentations", "--normalized-thresholds", "7"},
+                          Args{"--lighting-radius", "0"}, Args{"--normalized-thresholds", "300"}}) {
+    std::vector<std::string> args{"regions", left_, right_, "--preset", "robot"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const CommandResult run = run_keystone(args);
+    EXPECT_EQ(run.exit_code, 2) << bad[0];
+    EXPECT_FALSE(run.err.empty()) << bad[0];
+  }
+}
+
 TEST_F(Cli, RegionsWritesTheDisparityMap) {
   const std::string pfm = (dir_ / "disparity.pfm").string();
   const CommandResult run = run_keystone({"regions", left_, right_, "--json", json_, "--disparity", pfm});

@@ -35,8 +35,8 @@ void RegionOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--max-dy", max_dy, "robot preset: largest vertical offset between matched centroids, pixels")
       ->capture_default_str();
   cmd.add_flag("--no-color-correction", no_color_correction, "skip stage 1");
-  cmd.add_flag("--no-normalized-segmentations", no_normalized_segmentations,
-               "grow no segmentation on the lighting-normalised views");
+  CLI::Option* no_normalized = cmd.add_flag("--no-normalized-segmentations", no_normalized_segmentations,
+                                            "grow no segmentation on the lighting-normalised views");
   cmd.add_option("--color-model", color_model,
                  "stage 1's map: histogram (the two views' histograms matched level by level) or gain-offset "
                  "(the fitted line)")
@@ -49,7 +49,9 @@ void RegionOptions::add_to(CLI::App& cmd) {
                          "colour thresholds of segmentations grown on the lighting-normalised views "
                          "(robot preset: 7; paper: none)",
                          [](RegionStereoParams& p, const std::vector<int>& v) { p.growing.normalized_thresholds = v; });
-  tune<int>(cmd, "--lighting-radius", "half-width of the box of the lighting normalisation's local mean (default 25)",
+  no_normalized->excludes(cmd.get_option("--normalized-thresholds"));
+  tune<int>(cmd, "--lighting-radius",
+            "normalised segmentations: half-width of the box of the local mean luma, 1..64 px (default 25)",
             [](RegionStereoParams& p, const int& v) { p.lighting.radius = v; });
   tune<int>(cmd, "--min-area", "smallest region kept, pixels (default 30)",
                        [](RegionStereoParams& p, const int& v) { p.growing.min_area = v; });

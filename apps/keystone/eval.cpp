@@ -50,6 +50,8 @@ nlohmann::json evaluate_regions(const std::vector<SceneRef>& scenes, const std::
                       {"correct", acc.correct},
                       {"fraction", acc.fraction()},
                       {"segmentation", result.best_segmentation},
+                      {"segmentation_normalized",
+                       result.left[static_cast<std::size_t>(result.best_segmentation)].lighting_normalized},
                       {"density", dense.density},
                       {"bad1", dense.bad1},
                       {"bad2", dense.bad2},

@@ -42,7 +42,7 @@ struct LineStereoParams {
   // of the pixels of edges within 10 degrees of horizontal, half of min_angle:
   // their segments would not be matched, and a segment at min_angle keeps its
   // pixels (their orientations scatter by less). 17 % less time on five Middlebury
-  // pairs, and 0.1 point of density less.
+  // pairs (best of 100 runs each), and 0.1 point of density less (docs/lines.md).
   LineParams lines = [] {
     LineParams p;
     p.min_length = 5;

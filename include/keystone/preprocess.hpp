@@ -68,23 +68,24 @@ ColorCorrection estimate_color_correction(ImageView<const Rgb8> left, ImageView<
                                           const ColorCorrectionParams& params = {});
 Image<Rgb8> apply_color_correction(ImageView<const Rgb8> image, const ColorCorrection& correction);
 
-// ---- Stage 1, for extra segmentations: lighting normalisation ------------------
+// ---- For stage 4's extra segmentations: lighting normalisation -----------------
 //
 // A global colour map cannot undo a change of light source: a lamp moved or
 // switched on shades the scene differently across the image (Middlebury's PianoL).
 // Dividing every pixel by the mean brightness around it removes such smooth
 // shading and keeps what the surfaces reflect (a retinex-like normalisation):
-// out = v * 128 / (local mean luma + offset), per channel, so hues stay as they were.
+// out = v * 128 / (local mean luma + offset), per channel, so hues stay as they
+// were unless a channel clips at 255. The pipeline normalises the blurred views.
 // Region growing on both views normalised gives segmentations that agree across
 // lighting where the plain ones do not; they compete with the others by match
 // quality (RegionGrowingParams::normalized_thresholds).
 struct LightingParams {
-  // Half-width of the box the local mean is taken over, pixels: larger than the
-  // regions worth matching, smaller than the shading's changes. Matches on the
-  // Middlebury pairs change little between 15 and 40 (docs/regions.md).
+  // Half-width of the box the local mean is taken over, 1..64 pixels: larger than
+  // the regions worth matching, smaller than the shading's changes (docs/regions.md
+  // measures 15 and 40 against this default).
   int radius = 25;
-  // Added to the local mean, gray levels: dark surroundings would otherwise amplify
-  // their noise without bound.
+  // Added to the local mean, at least one gray level: dark surroundings would
+  // otherwise amplify their noise without bound.
   double offset = 4;
 
   void validate() const;

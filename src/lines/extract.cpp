@@ -23,7 +23,8 @@ void LineParams::validate() const {
   require(angle_tolerance > 0 && angle_tolerance < std::numbers::pi / 2, "lines: angle_tolerance must be in (0, pi/2)");
   require(min_length >= 2, "lines: min_length must be at least 2");
   require(max_width > 0, "lines: max_width must be positive");
-  require(min_edge_angle >= 0 && min_edge_angle < std::numbers::pi / 2, "lines: min_edge_angle must be in [0, pi/2)");
+  require(min_edge_angle >= 0 && min_edge_angle < std::numbers::pi / 2,
+          "lines: min_edge_angle must be in [0, pi/2) radians (0 to 90 degrees)");
   require(merge_angle >= 0 && merge_angle < std::numbers::pi / 4, "lines: merge_angle must be in [0, pi/4)");
   require(merge_distance >= 0 && merge_gap >= 0, "lines: merge_distance and merge_gap must be non-negative");
 }
@@ -340,8 +341,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     timing.gradients += stage.lap_ms();
     for (int y = std::max(first - 1, 1); y < std::min(end - 1, h - 1); ++y) {
       const GradientRow kept = kept_row(y);
-      thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, min_sin, w,
-               kept.gx, kept.gy, kept.magnitude);
+      thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, min_sin,
+               w, kept.gx, kept.gy, kept.magnitude);
       if (y >= 2) after_thinning(y);
     }
     timing.thinning += stage.lap_ms();

@@ -18,7 +18,8 @@ void LineStereoParams::validate() const {
   require(min_disparity >= 0 && max_disparity > min_disparity,
           "line stereo: the disparity range needs 0 <= min_disparity < max_disparity");
   require(max_dy >= 0 && max_dy <= 64, "line stereo: max_dy must be in 0..64");
-  require(min_angle >= 0 && min_angle < std::numbers::pi / 2, "line stereo: min_angle must be in [0, pi/2)");
+  require(min_angle >= 0 && min_angle < std::numbers::pi / 2,
+          "line stereo: min_angle must be in [0, pi/2) radians (0 to 90 degrees)");
   require(band_height >= 1, "line stereo: band_height must be at least 1");
   require(side_width >= 1 && side_half_height >= 0 && side_gap >= 0,
           "line stereo: side boxes need side_width >= 1, side_half_height >= 0, side_gap >= 0");
@@ -39,11 +40,11 @@ void LineStereoParams::validate() const {
 namespace {
 
 // The sums of each row's pixels over the columns [x0, x1).
-std::vector<std::uint32_t> row_sums(ImageView<const Gray8> image, int x0, int x1) {
-  std::vector<std::uint32_t> sums(static_cast<std::size_t>(image.height()));
+std::vector<std::uint64_t> row_sums(ImageView<const Gray8> image, int x0, int x1) {
+  std::vector<std::uint64_t> sums(static_cast<std::size_t>(image.height()));
   for (int y = 0; y < image.height(); ++y) {
     const Gray8* p = image.row(y);
-    std::uint32_t sum = 0;  // 255 times the width fits: the width is an int
+    std::uint64_t sum = 0;
     for (int x = x0; x < x1; ++x) sum += p[x];
     sums[static_cast<std::size_t>(y)] = sum;
   }
@@ -54,9 +55,9 @@ std::vector<std::uint32_t> row_sums(ImageView<const Gray8> image, int x0, int x1
 // their row sums over those columns: the derivatives of the row profiles (flat rows
 // say nothing about vertical alignment) correlated over +-max_dy rows, the peak
 // refined by a parabola. score receives the peak correlation.
-double profile_offset(const std::vector<std::uint32_t>& left_sums, const std::vector<std::uint32_t>& right_sums,
+double profile_offset(const std::vector<std::uint64_t>& left_sums, const std::vector<std::uint64_t>& right_sums,
                       int max_dy, double& score) {
-  const auto derivative = [](const std::vector<std::uint32_t>& sums) {
+  const auto derivative = [](const std::vector<std::uint64_t>& sums) {
     std::vector<double> d(sums.size() - 1);
     for (std::size_t y = 1; y < sums.size(); ++y) d[y - 1] = static_cast<double>(sums[y]) - sums[y - 1];
     return d;
@@ -109,11 +110,11 @@ VerticalOffset estimate_vertical_offset(ImageView<const Gray8> left, ImageView<c
   // A camera turned about its axis shifts rows more on one side than the other:
   // the offsets of vertical strips, fitted by a line across the image. The strips
   // tile the width, so their row sums add up to the whole width's.
-  std::vector<std::uint32_t> left_all(static_cast<std::size_t>(h), 0), right_all(left_all);
+  std::vector<std::uint64_t> left_all(static_cast<std::size_t>(h), 0), right_all(left_all);
   double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (int k = 0; k < kOffsetStrips; ++k) {
     const int x0 = k * w / kOffsetStrips, x1 = (k + 1) * w / kOffsetStrips;
-    const std::vector<std::uint32_t> l = row_sums(left, x0, x1), r = row_sums(right, x0, x1);
+    const std::vector<std::uint64_t> l = row_sums(left, x0, x1), r = row_sums(right, x0, x1);
     for (std::size_t y = 0; y < l.size(); ++y) left_all[y] += l[y], right_all[y] += r[y];
     const double dy = profile_offset(l, r, max_dy, score);
     if (score < kMinStripScore) continue;
@@ -358,8 +359,9 @@ std::vector<PairTally> tally(const std::vector<Vote>& votes, std::size_t left_se
                              double surface_tolerance) {
   std::vector<std::uint32_t> order(votes.size());
   std::iota(order.begin(), order.end(), 0u);
-  order = counting_sort(order, right_segments, [&](std::uint32_t i) { return static_cast<std::size_t>(votes[i].right); });
-  order = counting_sort(order, left_segments, [&](std::uint32_t i) { return static_cast<std::size_t>(votes[i].left); });
+  const auto right_of = [&](std::uint32_t i) { return static_cast<std::size_t>(votes[i].right); };
+  const auto left_of = [&](std::uint32_t i) { return static_cast<std::size_t>(votes[i].left); };
+  order = counting_sort(counting_sort(order, right_segments, right_of), left_segments, left_of);
   std::vector<PairTally> pairs;
   for (const std::uint32_t i : order) {
     const Vote& v = votes[i];
@@ -453,11 +455,12 @@ std::vector<LineMatch> select_matches(const std::vector<PairTally>& pairs, const
   return out;
 }
 
-// The right view's columns c0, c0 + 1, ... (clamped to the image) interpolated
-// between rows floor(yr) and floor(yr) + 1, yr in [0, height - 1): a row segment's
-// bilinear samples, each the next column's value fx of the way to the one after.
-// Along a dozen pixels beside a line the offset's slope moves the rows by a small
-// fraction of a pixel, so one yr serves the segment.
+// The right view's columns c0, c0 + 1, ... (clamped to the image), each
+// interpolated between rows floor(yr) and floor(yr) + 1, yr in [0, height - 1).
+// A row segment's bilinear samples then blend neighbouring columns, all by the same
+// fraction, as the disparity is the same along the segment. Along a dozen pixels
+// beside a line the offset's slope moves the rows by a small fraction of a pixel,
+// so one yr serves the segment.
 void interpolated_columns(ImageView<const Gray8> image, int c0, int count, double yr, std::vector<float>& out) {
   const int y0 = static_cast<int>(std::floor(yr));
   const auto fy = static_cast<float>(yr - y0);
@@ -491,10 +494,10 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
     const int x0 = std::max(centre + from, 0), x1 = std::min(centre + to, left.width() - 1);
     const double yr = y - offset.at(centre - d);
     if (x0 > x1 || yr < 0 || yr + 1 >= right.height()) continue;
-    // Right pixel x - d lies fx past column x - c.
-    const int c = static_cast<int>(std::floor(x0 - d)) - x0;
-    const auto fx = static_cast<float>(x0 - d - (x0 + c));
-    interpolated_columns(right, x0 + c, x1 - x0 + 2, yr, columns);
+    // Right pixel x - d lies fx past column x + shift.
+    const int shift = static_cast<int>(std::floor(x0 - d)) - x0;
+    const auto fx = static_cast<float>(x0 - d - (x0 + shift));
+    interpolated_columns(right, x0 + shift, x1 - x0 + 2, yr, columns);
     for (int x = x0; x <= x1; ++x) {
       const double xr = x - d;
       if (xr < 0 || xr + 1 >= right.width()) continue;

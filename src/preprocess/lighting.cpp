@@ -1,39 +1,80 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "keystone/error.hpp"
 #include "keystone/integral.hpp"
 #include "keystone/preprocess.hpp"
+#include "core/row_loop.hpp"
 
 namespace keystone {
 
 void LightingParams::validate() const {
-  require(radius >= 1 && radius <= 4096, "lighting normalisation: radius must be in 1..4096");
+  // Box sums of up to 129 x 129 levels of 255 stay exact in the integral image's 32 bits.
+  require(radius >= 1 && radius <= 64, "lighting normalisation: radius must be in 1..64");
   require(offset > 0 && offset <= 255, "lighting normalisation: offset must be in (0, 255]");
 }
 
+namespace {
+
+// scale[x] = level / (mean + offset) for the columns [from, to) of one row of boxes,
+// columns x - r .. x + r clipped to [0, width), rows those of table rows top and
+// bottom (`rows` of them).
+void border_scales(const std::uint32_t* top, const std::uint32_t* bottom, int rows, int r, int width, int from,
+                   int to, float level, float offset, float* scale) {
+  for (int x = from; x < to; ++x) {
+    const int x0 = std::max(0, x - r), x1 = std::min(width, x + r + 1);
+    const std::uint32_t sum = bottom[x1] - bottom[x0] - top[x1] + top[x0];
+    scale[x] = level / (static_cast<float>(sum) / static_cast<float>((x1 - x0) * rows) + offset);
+  }
+}
+
+// The same where no box needs clipping across: r <= x < width - r.
+KEYSTONE_ROW_LOOP void inner_scales(const std::uint32_t* __restrict top, const std::uint32_t* __restrict bottom,
+                                    int rows, int r, int from, int to, float level, float offset,
+                                    float* __restrict scale) {
+  const float per_pixel = 1.0f / static_cast<float>((2 * r + 1) * rows);
+  for (int x = from; x < to; ++x) {
+    const std::uint32_t sum = bottom[x + r + 1] - bottom[x - r] - top[x + r + 1] + top[x - r];
+    scale[x] = level / (static_cast<float>(sum) * per_pixel + offset);
+  }
+}
+
+// out[i] = in[i] scale[i], rounded half up (nothing is negative) and clamped to 255,
+// over the n interleaved channel levels of a row.
+KEYSTONE_ROW_LOOP void scale_levels(const std::uint8_t* __restrict in, const float* __restrict scale, std::size_t n,
+                                    std::uint8_t* __restrict out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    out[i] = static_cast<std::uint8_t>(std::min(255.0f, static_cast<float>(in[i]) * scale[i] + 0.5f));
+  }
+}
+
+}  // namespace
+
 Image<Rgb8> normalize_lighting(ImageView<const Rgb8> image, const LightingParams& params) {
   params.validate();
-  // The level a surface of average brightness for its surroundings comes out at.
-  constexpr float kLevel = 128;
+  constexpr float kLevel = 128;  // where a surface as bright as its surroundings comes out
   const int w = image.width(), h = image.height(), r = params.radius;
+  const auto offset = static_cast<float>(params.offset);
   const IntegralSum sums = integral_sum(to_gray(image));
   Image<Rgb8> out(w, h);
+  std::vector<float> scale(static_cast<std::size_t>(w)), channel_scale(3 * static_cast<std::size_t>(w));
   for (int y = 0; y < h; ++y) {
     // The box, clipped to the image.
     const int y0 = std::max(0, y - r), y1 = std::min(h, y + r + 1);
-    const Rgb8* in = image.row(y);
-    Rgb8* o = out.row(y);
-    for (int x = 0; x < w; ++x) {
-      const int x0 = std::max(0, x - r), x1 = std::min(w, x + r + 1);
-      const auto area = static_cast<float>((x1 - x0) * (y1 - y0));
-      const float mean = static_cast<float>(sums.box({x0, y0, x1 - x0, y1 - y0})) / area;
-      const float scale = kLevel / (mean + static_cast<float>(params.offset));
-      const auto level = [scale](std::uint8_t v) {
-        return static_cast<std::uint8_t>(std::min(255.0f, std::round(static_cast<float>(v) * scale)));
-      };
-      o[x] = {level(in[x].r), level(in[x].g), level(in[x].b)};
+    const std::uint32_t* top = sums.table().row(y0);
+    const std::uint32_t* bottom = sums.table().row(y1);
+    const int inner_from = std::min(r, w), inner_to = std::max(inner_from, w - r);
+    border_scales(top, bottom, y1 - y0, r, w, 0, inner_from, kLevel, offset, scale.data());
+    inner_scales(top, bottom, y1 - y0, r, inner_from, inner_to, kLevel, offset, scale.data());
+    border_scales(top, bottom, y1 - y0, r, w, inner_to, w, kLevel, offset, scale.data());
+    // One scale per channel level, so that the levels are scaled in one plain loop.
+    for (std::size_t x = 0; x < scale.size(); ++x) {
+      std::fill_n(channel_scale.begin() + static_cast<std::ptrdiff_t>(3 * x), 3, scale[x]);
     }
+    scale_levels(reinterpret_cast<const std::uint8_t*>(image.row(y)), channel_scale.data(), channel_scale.size(),
+                 reinterpret_cast<std::uint8_t*>(out.row(y)));
   }
   return out;
 }

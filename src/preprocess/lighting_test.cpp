@@ -74,6 +74,8 @@ TEST(NormalizeLighting, RefusesBadParameters) {
   LightingParams p;
   p.radius = 0;
   EXPECT_THROW(normalize_lighting(image, p), InputError);
+  p.radius = 65;
+  EXPECT_THROW(normalize_lighting(image, p), InputError);
   p = {};
   p.offset = 0;
   EXPECT_THROW(normalize_lighting(image, p), InputError);

@@ -9,8 +9,9 @@ namespace keystone {
 
 void RegionGrowingParams::validate() const {
   require(!color_thresholds.empty(), "region growing: at least one colour threshold is needed");
-  for (const std::vector<int>* list : {&color_thresholds, &normalized_thresholds}) {
-    for (int t : *list) require(t >= 0 && t <= 255, "region growing: colour thresholds must be in 0..255");
+  for (int t : color_thresholds) require(t >= 0 && t <= 255, "region growing: colour thresholds must be in 0..255");
+  for (int t : normalized_thresholds) {
+    require(t >= 0 && t <= 255, "region growing: normalised segmentations' colour thresholds must be in 0..255");
   }
   require(min_area >= 1, "region growing: min_area must be at least 1");
   require(max_area_fraction > 0 && max_area_fraction <= 1, "region growing: max_area_fraction must be in (0, 1]");
