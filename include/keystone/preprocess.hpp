@@ -84,7 +84,7 @@ struct LightingParams {
   // the regions worth matching, smaller than the shading's changes (docs/regions.md
   // measures 15 and 40 against this default).
   int radius = 25;
-  // Added to the local mean, at least one gray level: dark surroundings would
+  // Added to the local mean, gray levels, in (0, 255]: dark surroundings would
   // otherwise amplify their noise without bound.
   double offset = 4;
 

@@ -478,14 +478,14 @@ void interpolated_columns(ImageView<const Gray8> image, int c0, int count, doubl
 // within verify_radius columns of the line (on its surface sides only) with the
 // right pixels the disparity points at, insensitive to gain and bias between the
 // cameras; and the gain and bias that map those right pixels onto the left ones.
+// `columns` is room for interpolated_columns(), kept from one match to the next.
 void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageView<const Gray8> right,
-            const VerticalOffset& offset, const LineStereoParams& p) {
+            const VerticalOffset& offset, const LineStereoParams& p, std::vector<float>& columns) {
   const int from = m.west_surface ? -p.verify_radius : 0;
   const int to = m.east_surface ? p.verify_radius : 0;
   const double span = m.left_bottom.y - m.left_top.y;
   double sl = 0, sr = 0, sll = 0, srr = 0, slr = 0;
   int n = 0;
-  std::vector<float> columns;
   for (int y = static_cast<int>(std::ceil(m.left_top.y)); y <= static_cast<int>(std::floor(m.left_bottom.y)); ++y) {
     const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
     const double d = m.disparity_top + t * (m.disparity_bottom - m.disparity_top);
@@ -645,8 +645,9 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
   const std::vector<PairTally> pairs =
       tally(votes, result.left.size(), result.right.size(), params.surface_tolerance);
   result.matches = select_matches(pairs, left_lines, right_lines, result.offset, params);
+  std::vector<float> columns;
   std::erase_if(result.matches, [&](LineMatch& m) {
-    verify(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.offset, params);
+    verify(m, left_lines[static_cast<std::size_t>(m.left)], left, right, result.offset, params, columns);
     return m.agreement < params.min_agreement || m.confidence < params.min_confidence;
   });
   result.timing.matching = stage.lap_ms();
