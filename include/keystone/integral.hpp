@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 
 #include "keystone/image.hpp"
 
@@ -36,6 +37,10 @@ class IntegralImage {
     }
   }
 
+  // Adopts a table already summed, laid out as above (one extra row and column of
+  // zeros first): stage 1 of extract_lines() hands its table over this way.
+  explicit IntegralImage(Image<Acc> table) : table_(std::move(table)) {}
+
   int width() const { return table_.width() - 1; }   // of the source image
   int height() const { return table_.height() - 1; }
   Acc at(int x, int y) const { return table_(x, y); }
@@ -45,6 +50,8 @@ class IntegralImage {
     return table_(x1, y1) - table_(r.x, y1) - table_(x1, r.y) + table_(r.x, r.y);
   }
   const Image<Acc>& table() const { return table_; }
+  // Hands the table's storage over, leaving this empty: for refilling it in place.
+  Image<Acc> release() { return std::exchange(table_, Image<Acc>()); }
 
  private:
   Image<Acc> table_;

@@ -27,6 +27,7 @@
 
 #include "keystone/geometry.hpp"
 #include "keystone/image.hpp"
+#include "keystone/integral.hpp"
 
 namespace keystone {
 
@@ -81,5 +82,8 @@ struct LineExtraction {
 };
 
 LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params = {});
+// The same, also handing back stage 1's integral image of `image`, for a caller
+// that reads more box sums from it (the line stereo's descriptors).
+LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params, IntegralSum& integral);
 
 }  // namespace keystone

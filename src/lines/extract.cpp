@@ -42,12 +42,20 @@ template <typename T>
 class RowRing {
  public:
   RowRing(int slots, int width)
-      : slots_(slots), width_(width), data_(static_cast<std::size_t>(slots) * static_cast<std::size_t>(width)) {}
-  T* row(int y) { return data_.data() + static_cast<std::size_t>(y % slots_) * static_cast<std::size_t>(width_); }
+      : slots_(slots),
+        width_(width),
+        owned_(static_cast<std::size_t>(slots) * static_cast<std::size_t>(width)),
+        data_(owned_.data()) {}
+  // A ring with a slot for every row of `table`, which holds them and outlives it.
+  explicit RowRing(Image<T>& table) : slots_(table.height()), width_(table.width()), data_(table.data()) {}
+  RowRing(const RowRing&) = delete;  // data_ may point into owned_
+  RowRing& operator=(const RowRing&) = delete;
+  T* row(int y) { return data_ + static_cast<std::size_t>(y % slots_) * static_cast<std::size_t>(width_); }
 
  private:
   int slots_, width_;
-  std::vector<T> data_;
+  std::vector<T> owned_;
+  T* data_;
 };
 
 // Stage 1: row y + 1 of the summed-area table (laid out as IntegralSum's, whose row
@@ -277,8 +285,11 @@ void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, RidgeMap& m
   }
 }
 
-// Stages 1 to 3, band by band, each stage's time summed over the bands.
-RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, LineTiming& timing) {
+// Stages 1 to 3, band by band, each stage's time summed over the bands. Stage 1's
+// table is kept whole in `full_table` when it is given ((w + 1) x (h + 1)), else
+// only the rows the bands need.
+RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, LineTiming& timing,
+                     Image<std::uint32_t>* full_table) {
   const int w = image.width(), h = image.height(), s = params.haar_scale;
   RidgeMap map;
   map.width = w;
@@ -291,7 +302,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   map.features.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
   // The band's gradient rows need table rows from s above its first row to s + 1
   // below its last; thinning lags one row and needs one more row above it.
-  RowRing<std::uint32_t> table(kBand + 2 * s + 2, w + 1);
+  RowRing<std::uint32_t> table =
+      full_table ? RowRing<std::uint32_t>(*full_table) : RowRing<std::uint32_t>(kBand + 2 * s + 2, w + 1);
   RowRing<float> gx(kBand + 2, w), gy(kBand + 2, w), magnitude(kBand + 2, w);
   const auto gradient_row = [&](int y) { return GradientRow{gx.row(y), gy.row(y), magnitude.row(y)}; };
   // The smallest float not below min_gradient: comparing floats against it is
@@ -633,19 +645,36 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
 
 }  // namespace
 
-LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params) {
+namespace {
+
+LineExtraction extract(ImageView<const Gray8> image, const LineParams& params, Image<std::uint32_t>* full_table) {
   params.validate();
   require(image.width() >= 2 * params.haar_scale + 3 && image.height() >= 2 * params.haar_scale + 3,
           "lines: image too small for the Haar scale");
   LineExtraction result;
   Stopwatch total;
-  RidgeMap ridges = find_ridges(image, params, result.timing);
+  RidgeMap ridges = find_ridges(image, params, result.timing, full_table);
   Stopwatch stage;
   std::vector<LineSegment> segments = segment(ridges, params);
   result.timing.segmentation = stage.lap_ms();
   result.segments = clean_up(std::move(segments), params);
   result.timing.cleanup = stage.lap_ms();
   result.timing.total = total.lap_ms();
+  return result;
+}
+
+}  // namespace
+
+LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params) {
+  return extract(image, params, nullptr);
+}
+
+LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params, IntegralSum& integral) {
+  Image<std::uint32_t> table = integral.width() == image.width() && integral.height() == image.height()
+                                   ? integral.release()
+                                   : Image<std::uint32_t>(image.width() + 1, image.height() + 1);
+  LineExtraction result = extract(image, params, &table);
+  integral = IntegralSum(std::move(table));
   return result;
 }
 

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <numbers>
 #include <vector>
 
 #include "keystone/image.hpp"
+#include "keystone/integral.hpp"
 #include "keystone/io.hpp"
 #include "keystone/lines.hpp"
 
@@ -124,6 +126,34 @@ TEST(ExtractLines, TimesEveryStage) {
   for (const double ms : {t.integral, t.gradients, t.thinning, t.segmentation, t.cleanup}) {
     EXPECT_GE(ms, 0);
     EXPECT_LE(ms, t.total);
+  }
+}
+
+// The overload that keeps stage 1's table gives the same segments and the integral
+// image integral_sum() gives, refilling a table of the right size in place.
+TEST(ExtractLines, HandsBackItsIntegralImage) {
+  Image<Gray8> image = square_image();
+  for (int y = 0; y < image.height(); ++y) {
+    for (int x = 0; x < image.width(); ++x) image(x, y) = static_cast<Gray8>(image(x, y) + (x * 7 + y * 13) % 23);
+  }
+  const IntegralSum expected = integral_sum(image);
+  IntegralSum kept(Image<std::uint32_t>(3, 2, 7u));  // the wrong size: replaced
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::uint32_t* storage = kept.table().data();
+    const LineExtraction lines = extract_lines(image, LineParams{}, kept);
+    if (pass == 1) {
+      EXPECT_EQ(kept.table().data(), storage) << "a table of the right size is refilled in place";
+    }
+    ASSERT_EQ(kept.width(), image.width());
+    ASSERT_EQ(kept.height(), image.height());
+    EXPECT_TRUE(std::equal(expected.table().data(), expected.table().data() + expected.table().size(),
+                           kept.table().data()));
+    const std::vector<LineSegment> plain = extract_lines(image).segments;
+    ASSERT_EQ(lines.segments.size(), plain.size());
+    for (std::size_t i = 0; i < plain.size(); ++i) {
+      EXPECT_EQ(lines.segments[i].p1.x, plain[i].p1.x);
+      EXPECT_EQ(lines.segments[i].p2.y, plain[i].p2.y);
+    }
   }
 }
 

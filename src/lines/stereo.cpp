@@ -45,7 +45,14 @@ std::vector<std::uint64_t> row_sums(ImageView<const Gray8> image, int x0, int x1
   for (int y = 0; y < image.height(); ++y) {
     const Gray8* p = image.row(y);
     std::uint64_t sum = 0;
-    for (int x = x0; x < x1; ++x) sum += p[x];
+    // Summed in 32 bits, four times the vector lanes of 64, over runs of up to 2^24
+    // columns, whose sums fit.
+    for (int x = x0; x < x1;) {
+      const int end = x1 - x > (1 << 24) ? x + (1 << 24) : x1;
+      std::uint32_t run = 0;
+      for (; x < end; ++x) run += p[x];
+      sum += run;
+    }
     sums[static_cast<std::size_t>(y)] = sum;
   }
   return sums;
@@ -177,8 +184,9 @@ struct Crossing {
 
 class Describer {
  public:
-  Describer(ImageView<const Gray8> image, const LineStereoParams& p)
-      : sums_(integral_sum(image)), width_(p.side_width), half_height_(p.side_half_height) {}
+  // `sums`: the view's integral image, which outlives the describer.
+  Describer(const IntegralSum& sums, const LineStereoParams& p)
+      : sums_(sums), width_(p.side_width), half_height_(p.side_half_height) {}
 
   // The crossings of the scanline of left row y, followed in this view along
   // y - offset(x), by the usable segments in candidates, sorted by x. Crossings
@@ -205,7 +213,7 @@ class Describer {
   }
 
  private:
-  IntegralSum sums_;
+  const IntegralSum& sums_;
   int width_, half_height_;
 };
 
@@ -518,48 +526,47 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
 // Where the left pixels x0, x0 + 1, ... of a row look alike in the right view at
 // disparity d: the range of right levels each one's Birchfield-Tomasi dissimilarity
 // measures against, spanned at xr = x - d and halfway from xr to the samples at
-// xr - 1/2 and xr + 1/2.
+// xr - 1/2 and xr + 1/2, mapped onto the left view's levels.
 class RightRanges {
  public:
-  // Pixels x0 .. x0 + count - 1 of left row y.
-  void fill(ImageView<const Gray8> right, int x0, int count, int y, double d, const VerticalOffset& offset) {
+  // Pixels x0 .. x0 + count - 1 of left row y, their ranges mapped by the match's
+  // left = gain right + bias.
+  void fill(ImageView<const Gray8> right, int x0, int count, int y, double d, const VerticalOffset& offset,
+            double gain, double bias) {
     const double first = x0 - d, yr = y - offset.at(first + 0.5 * (count - 1));
-    low_.resize(static_cast<std::size_t>(count));
-    high_.resize(static_cast<std::size_t>(count));
-    inside_.assign(static_cast<std::size_t>(count), 0);
+    // Outside the right view every level is alike.
+    low_.assign(static_cast<std::size_t>(count), -std::numeric_limits<double>::infinity());
+    high_.assign(static_cast<std::size_t>(count), std::numeric_limits<double>::infinity());
     if (yr < 0 || yr + 1 >= right.height()) return;
     // Every sample lies fx past a column, the first's past c0.
     const int c0 = static_cast<int>(std::floor(first - 0.5));
     const auto fx = static_cast<float>(first - 0.5 - c0);
     interpolated_columns(right, c0, count + 2, yr, columns_);
     for (int k = 0; k < count; ++k) {
+      const double xr = first + k;
+      if (xr - 0.5 < 0 || xr + 1.5 >= right.width()) continue;
       const float* v = columns_.data() + k;
       const float west_sample = v[0] + fx * (v[1] - v[0]), east_sample = v[1] + fx * (v[2] - v[1]);
       // xr lies half a pixel east of xr - 1/2: in the first column pair or the second.
       const float centre = fx < 0.5f ? v[0] + (fx + 0.5f) * (v[1] - v[0]) : v[1] + (fx - 0.5f) * (v[2] - v[1]);
       const float west = 0.5f * (centre + west_sample), east = 0.5f * (centre + east_sample);
+      const float low = std::min({centre, west, east}), high = std::max({centre, west, east});
+      // The map is a line: the range's ends map to the mapped range's ends.
       const auto i = static_cast<std::size_t>(k);
-      low_[i] = std::min({centre, west, east});
-      high_[i] = std::max({centre, west, east});
-      const double xr = first + k;
-      inside_[i] = xr - 0.5 >= 0 && xr + 1.5 < right.width();
+      low_[i] = gain * (gain >= 0 ? low : high) + bias;
+      high_[i] = gain * (gain >= 0 ? high : low) + bias;
     }
   }
 
-  // Whether the k-th pixel, of level l, is within max_difference of its range mapped
-  // by left = gain right + bias. Outside the right view: yes.
-  bool alike(int k, double l, double gain, double bias, double max_difference) const {
+  // Whether the k-th pixel, of level l, is within max_difference of its mapped range.
+  bool alike(int k, double l, double max_difference) const {
     const auto i = static_cast<std::size_t>(k);
-    if (!inside_[i]) return true;
-    // The map is a line: the range's ends map to the mapped range's ends.
-    const double mapped_low = gain * (gain >= 0 ? low_[i] : high_[i]) + bias;
-    const double mapped_high = gain * (gain >= 0 ? high_[i] : low_[i]) + bias;
-    return std::max({0.0, l - mapped_high, mapped_low - l}) <= max_difference;
+    return std::max({0.0, l - high_[i], low_[i] - l}) <= max_difference;
   }
 
  private:
-  std::vector<float> columns_, low_, high_;
-  std::vector<std::uint8_t> inside_;
+  std::vector<float> columns_;
+  std::vector<double> low_, high_;
 };
 
 // Disparity along each matched segment and paint_width pixels on each side that
@@ -596,11 +603,11 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
       }
       const int first = std::max(0, x0), last = std::min(w - 1, x1);
       if (first > last) continue;
-      ranges.fill(right_image, first, last - first + 1, y, d, offset);
+      ranges.fill(right_image, first, last - first + 1, y, d, offset, m.gain, m.bias);
       for (int x = first; x <= last; ++x) {
         if (confidence(x, y) >= m.confidence) continue;
         const bool own = x >= own_first && x <= own_last;
-        if (!own && !ranges.alike(x - first, left_image(x, y), m.gain, m.bias, p.max_paint_difference)) continue;
+        if (!own && !ranges.alike(x - first, left_image(x, y), p.max_paint_difference)) continue;
         confidence(x, y) = static_cast<float>(m.confidence);
         disparity(x, y) = d;
       }
@@ -617,8 +624,14 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
           "line stereo: left and right images differ in size");
   LineStereoResult result;
   Stopwatch total, stage;
-  result.left = extract_lines(left, params.lines).segments;
-  result.right = extract_lines(right, params.lines).segments;
+  // The descriptors' side boxes are summed on the extraction's integral images. Both
+  // tables exist before either extraction, which fills them in place: allocated by
+  // each extraction they made a run over the Middlebury pairs fault in 3 times as
+  // many pages, the allocator no longer reusing the same memory from pair to pair.
+  const auto blank_table = [&] { return IntegralSum(Image<std::uint32_t>(left.width() + 1, left.height() + 1)); };
+  IntegralSum left_sums = blank_table(), right_sums = blank_table();
+  result.left = extract_lines(left, params.lines, left_sums).segments;
+  result.right = extract_lines(right, params.lines, right_sums).segments;
   result.timing.lines = stage.lap_ms();
   result.offset = estimate_vertical_offset(left, right, params.max_dy);
   result.timing.shake = stage.lap_ms();
@@ -631,7 +644,7 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
       band_members(left_lines, bands, params.band_height, none, left.width());
   const std::vector<std::vector<int>> right_members =
       band_members(right_lines, bands, params.band_height, result.offset, left.width());
-  const Describer left_describer(left, params), right_describer(right, params);
+  const Describer left_describer(left_sums, params), right_describer(right_sums, params);
   ScanlineMatcher matcher(params);
   std::vector<Crossing> left_crossings, right_crossings;
   std::vector<Vote> votes;
