@@ -1,18 +1,19 @@
 // What the peer programs (bench/line_peers, bench/stereo_peers) share: the calling
 // thread's CPU time, so that other work on a shared machine does not count (valid
 // because the peers run with cv::setNumThreads(1) and Keystone on the calling
-// thread), medians, and command-line errors handled as the keystone command does.
+// thread), median times, and command-line errors handled as the keystone command does.
 #pragma once
 
 #include <time.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "keystone/statistics.hpp"
 
 namespace keystone::bench {
 
@@ -20,15 +21,6 @@ inline double thread_cpu_ms() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
-
-// The median, the mean of the two middle values for an even count; NaN for none.
-inline double median(std::vector<double> values) {
-  if (values.empty()) return NAN;
-  const auto upper = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), upper, values.end());
-  if (values.size() % 2 == 1) return *upper;
-  return (*upper + *std::max_element(values.begin(), upper)) / 2;
 }
 
 // Runs `run` `repeat` times (at least once) and returns the median thread CPU time, ms.
@@ -40,7 +32,7 @@ double median_cpu_ms(int repeat, Run&& run) {
     run();
     times.push_back(thread_cpu_ms() - start);
   }
-  return median(std::move(times));
+  return keystone::median(std::move(times));
 }
 
 // Parses the command line: --help as CLI11 prints it (exit 0), any other error one

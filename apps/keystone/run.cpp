@@ -13,6 +13,7 @@
 #include <future>
 #include <map>
 #include <memory>
+#include <span>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -22,6 +23,7 @@
 #include "keystone/error.hpp"
 #include "keystone/io.hpp"
 #include "keystone/pipeline.hpp"
+#include "keystone/statistics.hpp"
 #include "keystone/timing.hpp"
 
 namespace keystone::cli {
@@ -148,12 +150,6 @@ nlohmann::json resource_json(const ResourceUse& use) {
   return {{"rss_mb", use.rss_mb}, {"open_files", use.open_files}};
 }
 
-double median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
 
 // Per-stage times: those since the last progress line, and a histogram of all, in
 // bins 2 % wide from 1 us to 10^4 s, so that a run of any length keeps a fixed
@@ -175,7 +171,7 @@ class StageTimes {
   nlohmann::json take_recent_medians() {
     nlohmann::json out = nlohmann::json::object();
     for (auto& [stage, values] : recent_) {
-      if (!values.empty()) out[stage] = median(values);
+      if (!values.empty()) out[stage] = upper_median(std::span<double>(values));
       values.clear();
     }
     recent_frames_ = 0;

@@ -217,7 +217,7 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
       std::printf("%-28s %9.2f %9.2f %9.2f %9.2f %9.2f\n", scenes[i].name.c_str(), ms[0], ms[1], ms[2],
                   lsd_ratios.back(), fld_ratios.back());
     }
-    const double lsd_median = keystone::bench::median(lsd_ratios), fld_median = keystone::bench::median(fld_ratios);
+    const double lsd_median = keystone::median(lsd_ratios), fld_median = keystone::median(fld_ratios);
     speed = {{"runs", speed_runs},
              {"size", "640x480"},
              {"median_ratio_lsd", lsd_median},

@@ -228,7 +228,7 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
   nlohmann::json overall = nlohmann::json::object();
   for (std::size_t k = 0; k < all.size(); ++k) {
     const DisparityMetrics p = pools[k].pooled();
-    const double median_ratio = keystone::bench::median(ratios[k]);
+    const double median_ratio = keystone::median(ratios[k]);
     std::printf("%-15s %7.1f%% %5.1f%% %5.1f%% %5.1f%% %6.2f %10.1f %14.3f\n", all[k].name, 100 * p.density,
                 100 * p.bad1, 100 * p.bad2, 100 * p.bad4, p.mae, total_ms[k], median_ratio);
     overall[all[k].name] = metrics_json(p);

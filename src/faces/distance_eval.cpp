@@ -4,19 +4,11 @@
 #include <limits>
 
 #include "keystone/face_scene.hpp"
+#include "keystone/statistics.hpp"
 
 namespace keystone {
 
 namespace {
-
-double median(std::vector<double> values) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
-  const double upper = values[mid];
-  if (values.size() % 2 == 1) return upper;
-  return (*std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid)) + upper) / 2;
-}
 
 bool contains_centre(Rect outer, Rect inner) {
   const double x = inner.x + inner.width / 2.0, y = inner.y + inner.height / 2.0;

@@ -1,9 +1,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include "keystone/error.hpp"
 #include "keystone/evaluate.hpp"
+#include "keystone/statistics.hpp"
 
 namespace keystone {
 
@@ -34,9 +36,7 @@ double median_disparity_in_hull(const std::vector<Point2>& hull, ImageView<const
     }
   }
   if (values.empty()) return std::numeric_limits<double>::infinity();
-  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
+  return upper_median(std::span<float>(values));
 }
 
 RegionMatchAccuracy evaluate_region_matches(const RegionStereoResult& result, ImageView<const GrayF> ground_truth,

@@ -2,9 +2,11 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <span>
 
 #include "keystone/error.hpp"
 #include "keystone/regions.hpp"
+#include "keystone/statistics.hpp"
 
 namespace keystone {
 
@@ -280,9 +282,7 @@ RegionMatches match_regions(const Segmentation& left, const Segmentation& right,
   if (!matches.empty()) {
     std::vector<double> dys;
     for (const RegionMatch& m : matches) dys.push_back(m.dy);
-    const auto mid = dys.begin() + static_cast<std::ptrdiff_t>(dys.size() / 2);
-    std::nth_element(dys.begin(), mid, dys.end());
-    result.vertical_offset = *mid;
+    result.vertical_offset = upper_median(std::span<double>(dys));
   }
   for (const RegionMatch& m : matches) {
     if (std::abs(m.dy - result.vertical_offset) <= constraints.max_dy_deviation) result.matches.push_back(m);
