@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "keystone/image.hpp"
+#include "keystone/integral.hpp"
 #include "keystone/lines.hpp"
 
 namespace keystone {
@@ -56,12 +57,18 @@ class LineTracker {
   std::vector<TrackedSegment> track(ImageView<const Gray8> frame, const std::vector<LineSegment>& segments);
 
  private:
+  // Checks the frame keeps the size of the previous ones, and records it.
+  void require_frame_size(ImageView<const Gray8> frame);
+  // The pairing, the side boxes summed on `sums_`, the frame's integral image.
+  std::vector<TrackedSegment> pair_with_previous(const std::vector<LineSegment>& segments);
+
   struct Described {
     TrackedSegment tracked;
     float side_a = 0, side_b = 0;  // left and right of p1 -> p2
     double vx = 0, vy = 0;         // the midpoint's motion over the last frame, px
   };
   LineTrackParams params_;
+  IntegralSum sums_;  // kept from frame to frame, so that its table is refilled in place
   std::vector<Described> previous_;
   int width_ = 0, height_ = 0;
   int next_track_ = 0;

@@ -18,16 +18,29 @@ void LineTrackParams::validate() const {
 
 LineTracker::LineTracker(const LineTrackParams& params) : params_(params) { params_.validate(); }
 
+// The side boxes are summed on the extraction's own integral image where the
+// tracker extracts the segments itself.
 std::vector<TrackedSegment> LineTracker::track(ImageView<const Gray8> frame) {
-  return track(frame, extract_lines(frame, params_.lines).segments);
+  require_frame_size(frame);
+  const std::vector<LineSegment> segments = extract_lines(frame, params_.lines, sums_).segments;
+  return pair_with_previous(segments);
 }
 
 std::vector<TrackedSegment> LineTracker::track(ImageView<const Gray8> frame, const std::vector<LineSegment>& segments) {
+  require_frame_size(frame);
+  sums_ = integral_sum(frame);
+  return pair_with_previous(segments);
+}
+
+void LineTracker::require_frame_size(ImageView<const Gray8> frame) {
   if (!previous_.empty()) {
     require(frame.width() == width_ && frame.height() == height_, "line tracking: the frames differ in size");
   }
   width_ = frame.width(), height_ = frame.height();
-  const IntegralSum sums = integral_sum(frame);
+}
+
+std::vector<TrackedSegment> LineTracker::pair_with_previous(const std::vector<LineSegment>& segments) {
+  const IntegralSum& sums = sums_;
   const int half = params_.side_box / 2;
   // Mean of the box centred on (x, y), clamped to the image.
   const auto box_mean = [&](double x, double y) {
