@@ -9,11 +9,17 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 #include <utility>
 
 #include "keystone/image.hpp"
 
 namespace keystone {
+
+// Row y + 1 of a table of plain sums (out, width + 1 values) from image row y (src)
+// and table row y (above): out[0] = 0, out[x + 1] = above[x + 1] + src[0..x].
+// Vectorised where the CPU allows; the line extraction builds its table with it.
+void integral_sum_row(const Gray8* src, const std::uint32_t* above, std::uint32_t* out, int width);
 
 // Thread safety: const after construction; shareable between threads.
 template <typename Acc>
@@ -25,6 +31,12 @@ class IntegralImage {
   explicit IntegralImage(ImageView<const T> image, bool squared = false)
       : table_(image.width() + 1, image.height() + 1, Acc{0}) {
     for (int y = 0; y < image.height(); ++y) {
+      if constexpr (std::is_same_v<T, Gray8> && std::is_same_v<Acc, std::uint32_t>) {
+        if (!squared) {
+          integral_sum_row(image.row(y), table_.row(y), table_.row(y + 1), image.width());
+          continue;
+        }
+      }
       const T* src = image.row(y);
       const Acc* above = table_.row(y);
       Acc* out = table_.row(y + 1);

@@ -10,10 +10,6 @@
 #include <tuple>
 #include <vector>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include "keystone/error.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/timing.hpp"
@@ -61,41 +57,6 @@ class RowRing {
   std::vector<T> owned_;
   T* data_;
 };
-
-// Stage 1: row y + 1 of the summed-area table (laid out as IntegralSum's, whose row
-// 0 is zeros) from image row y and table row y.
-void integral_row(const Gray8* __restrict src, const std::uint32_t* __restrict above, std::uint32_t* __restrict out,
-                  int w) {
-  out[0] = 0;
-  std::uint32_t row_sum = 0;
-  int x = 0;
-#if defined(__SSE2__)
-  // The running sum four lanes at a time: each lane adds the lanes below it (two
-  // shifted additions) and the sum so far; the additions along the row, which the
-  // compiler cannot reorder, are a quarter as many. 2.2 times as fast at 640x480.
-  const __m128i zero = _mm_setzero_si128();
-  __m128i carry = zero;  // the sum so far in every lane
-  for (; x + 16 <= w; x += 16) {
-    const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + x));
-    const __m128i low = _mm_unpacklo_epi8(bytes, zero), high = _mm_unpackhi_epi8(bytes, zero);
-    const __m128i quads[4] = {_mm_unpacklo_epi16(low, zero), _mm_unpackhi_epi16(low, zero),
-                              _mm_unpacklo_epi16(high, zero), _mm_unpackhi_epi16(high, zero)};
-    for (int k = 0; k < 4; ++k) {
-      __m128i v = _mm_add_epi32(quads[k], _mm_slli_si128(quads[k], 4));
-      v = _mm_add_epi32(_mm_add_epi32(v, _mm_slli_si128(v, 8)), carry);
-      carry = _mm_shuffle_epi32(v, 0xff);
-      std::uint32_t* o = out + x + 1 + 4 * k;
-      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(above + x + 1 + 4 * k));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(o), _mm_add_epi32(v, a));
-    }
-  }
-  row_sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(carry));
-#endif
-  for (; x < w; ++x) {
-    row_sum += src[x];
-    out[x + 1] = above[x + 1] + row_sum;
-  }
-}
 
 struct GradientRow {
   float *gx, *gy, *magnitude;  // gray levels: mean of one box minus mean of the other
@@ -364,7 +325,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   for (int first = 0; first < h; first += kBand) {
     const int end = std::min(first + kBand, h);
     for (; table_rows <= std::min(end + s, h); ++table_rows) {
-      integral_row(image.row(table_rows - 1), table.row(table_rows - 1), table.row(table_rows), w);
+      integral_sum_row(image.row(table_rows - 1), table.row(table_rows - 1), table.row(table_rows), w);
     }
     timing.integral += stage.lap_ms();
     for (int y = first; y < end; ++y) {
