@@ -150,7 +150,6 @@ nlohmann::json resource_json(const ResourceUse& use) {
   return {{"rss_mb", use.rss_mb}, {"open_files", use.open_files}};
 }
 
-
 // Per-stage times: those since the last progress line, and a histogram of all, in
 // bins 2 % wide from 1 us to 10^4 s, so that a run of any length keeps a fixed
 // memory and still gives its medians (to 1 %).

@@ -21,7 +21,8 @@ namespace keystone {
 // Vectorised where the CPU allows; the line extraction builds its table with it.
 void integral_sum_row(const Gray8* src, const std::uint32_t* above, std::uint32_t* out, int width);
 
-// Thread safety: const after construction; shareable between threads.
+// Thread safety: the const members may be shared between threads; release() and
+// assigning a new table (extract_lines() refilling it) may not run beside them.
 template <typename Acc>
 class IntegralImage {
  public:

@@ -59,8 +59,8 @@ class LineTracker {
  private:
   // Checks the frame keeps the size of the previous ones, and records it.
   void require_frame_size(ImageView<const Gray8> frame);
-  // The pairing, the side boxes summed on `sums_`, the frame's integral image.
-  std::vector<TrackedSegment> pair_with_previous(const std::vector<LineSegment>& segments);
+  // The pairing, the side boxes summed on `sums`, the frame's integral image.
+  std::vector<TrackedSegment> pair_with_previous(const std::vector<LineSegment>& segments, const IntegralSum& sums);
 
   struct Described {
     TrackedSegment tracked;
@@ -68,7 +68,9 @@ class LineTracker {
     double vx = 0, vy = 0;         // the midpoint's motion over the last frame, px
   };
   LineTrackParams params_;
-  IntegralSum sums_;  // kept from frame to frame, so that its table is refilled in place
+  // The extraction's integral image, kept from frame to frame so that track(frame)
+  // refills its table in place.
+  IntegralSum extraction_sums_;
   std::vector<Described> previous_;
   int width_ = 0, height_ = 0;
   int next_track_ = 0;

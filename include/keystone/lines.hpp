@@ -19,7 +19,8 @@
 // direction tells the edge's polarity.
 //
 // Thread safety: extract_lines keeps no state between calls; any number of threads
-// may run it at once, on different images or the same one.
+// may run it at once, on different images or the same one, each with its own
+// IntegralSum where the overload that hands the table back is used.
 #pragma once
 
 #include <numbers>

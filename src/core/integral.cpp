@@ -13,8 +13,9 @@ void integral_sum_row(const Gray8* __restrict src, const std::uint32_t* __restri
   int x = 0;
 #if defined(__SSE2__)
   // The running sum four lanes at a time: each lane adds the lanes below it (two
-  // shifted additions) and the sum so far; the additions along the row, which the
-  // compiler cannot reorder, are a quarter as many. 2.2 times as fast at 640x480.
+  // shifted additions) and the sum so far, so the chain of additions along the
+  // row, which the compiler does not vectorise, is a quarter as long. The line
+  // extraction's stage 1 took 0.10-0.14 ms instead of 0.28-0.30 at 640x480.
   const __m128i zero = _mm_setzero_si128();
   __m128i carry = zero;  // the sum so far in every lane
   for (; x + 16 <= w; x += 16) {

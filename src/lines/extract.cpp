@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -34,7 +35,8 @@ namespace {
 // The per-row loops of stages 2 and 3 vectorise (KEYSTONE_ROW_LOOP, core/row_loop.hpp).
 
 // Stages 1 to 3 run down the image in bands of rows, keeping only the rows their
-// stencils need in rings of rows that stay in cache, instead of full-size tables.
+// stencils need in rings of rows that stay in cache, instead of full-size tables
+// (save the integral image, when the caller keeps it).
 constexpr int kBand = 16;
 
 // Row y lives in slot y % slots.
@@ -278,6 +280,7 @@ void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, RidgeMap& m
 // only the rows the bands need.
 RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, LineTiming& timing,
                      Image<std::uint32_t>* full_table) {
+  assert(!full_table || (full_table->width() == image.width() + 1 && full_table->height() == image.height() + 1));
   const int w = image.width(), h = image.height(), s = params.haar_scale;
   RidgeMap map;
   map.width = w;
@@ -631,14 +634,13 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
   return segments;
 }
 
-}  // namespace
-
-namespace {
-
-LineExtraction extract(ImageView<const Gray8> image, const LineParams& params, Image<std::uint32_t>* full_table) {
+void check_input(ImageView<const Gray8> image, const LineParams& params) {
   params.validate();
   require(image.width() >= 2 * params.haar_scale + 3 && image.height() >= 2 * params.haar_scale + 3,
           "lines: image too small for the Haar scale");
+}
+
+LineExtraction extract(ImageView<const Gray8> image, const LineParams& params, Image<std::uint32_t>* full_table) {
   LineExtraction result;
   Stopwatch total;
   RidgeMap ridges = find_ridges(image, params, result.timing, full_table);
@@ -654,11 +656,15 @@ LineExtraction extract(ImageView<const Gray8> image, const LineParams& params, I
 }  // namespace
 
 LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params) {
+  check_input(image, params);
   return extract(image, params, nullptr);
 }
 
 LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params, IntegralSum& integral) {
-  Image<std::uint32_t> table = integral.width() == image.width() && integral.height() == image.height()
+  // Checked before the caller's table is taken: bad input leaves it as it was.
+  check_input(image, params);
+  const std::size_t cells = static_cast<std::size_t>(image.width() + 1) * static_cast<std::size_t>(image.height() + 1);
+  Image<std::uint32_t> table = integral.table().size() == cells && integral.width() == image.width()
                                    ? integral.release()
                                    : Image<std::uint32_t>(image.width() + 1, image.height() + 1);
   LineExtraction result = extract(image, params, &table);

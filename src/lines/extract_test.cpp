@@ -7,8 +7,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <numbers>
+#include <tuple>
+#include <utility>
 #include <vector>
 
+#include "keystone/error.hpp"
 #include "keystone/image.hpp"
 #include "keystone/integral.hpp"
 #include "keystone/io.hpp"
@@ -151,10 +154,26 @@ TEST(ExtractLines, HandsBackItsIntegralImage) {
     const std::vector<LineSegment> plain = extract_lines(image).segments;
     ASSERT_EQ(lines.segments.size(), plain.size());
     for (std::size_t i = 0; i < plain.size(); ++i) {
-      EXPECT_EQ(lines.segments[i].p1.x, plain[i].p1.x);
-      EXPECT_EQ(lines.segments[i].p2.y, plain[i].p2.y);
+      const LineSegment &a = lines.segments[i], &b = plain[i];
+      EXPECT_EQ(std::tie(a.p1.x, a.p1.y, a.p2.x, a.p2.y, a.angle, a.length, a.strength, a.support),
+                std::tie(b.p1.x, b.p1.y, b.p2.x, b.p2.y, b.angle, b.length, b.strength, b.support));
     }
   }
+}
+
+// Bad input leaves the caller's table as it was; a table moved from is replaced.
+TEST(ExtractLines, KeepsTheCallersTableOnBadInputAndReplacesAnEmptiedOne) {
+  const Image<Gray8> image = square_image();
+  IntegralSum kept = integral_sum(image);
+  EXPECT_THROW(extract_lines(Image<Gray8>(4, 4, 9), LineParams{}, kept), InputError);
+  LineParams bad;
+  bad.min_length = 0;
+  EXPECT_THROW(extract_lines(image, bad, kept), InputError);
+  EXPECT_EQ(kept.width(), image.width());
+  EXPECT_EQ(kept.box({0, 0, image.width(), image.height()}), integral_sum(image).box({0, 0, 100, 100}));
+  IntegralSum taker = std::move(kept);
+  extract_lines(image, LineParams{}, kept);
+  EXPECT_EQ(kept.box({30, 30, 40, 40}), 40u * 40u * 200u);
 }
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were

@@ -45,7 +45,7 @@ std::vector<std::uint64_t> row_sums(ImageView<const Gray8> image, int x0, int x1
   for (int y = 0; y < image.height(); ++y) {
     const Gray8* p = image.row(y);
     std::uint64_t sum = 0;
-    // Summed in 32 bits, four times the vector lanes of 64, over runs of up to 2^24
+    // Summed in 32 bits, twice the vector lanes of 64, over runs of up to 2^24
     // columns, whose sums fit.
     for (int x = x0; x < x1;) {
       const int end = x1 - x > (1 << 24) ? x + (1 << 24) : x1;

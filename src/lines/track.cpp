@@ -21,15 +21,14 @@ LineTracker::LineTracker(const LineTrackParams& params) : params_(params) { para
 // The side boxes are summed on the extraction's own integral image where the
 // tracker extracts the segments itself.
 std::vector<TrackedSegment> LineTracker::track(ImageView<const Gray8> frame) {
+  const std::vector<LineSegment> segments = extract_lines(frame, params_.lines, extraction_sums_).segments;
   require_frame_size(frame);
-  const std::vector<LineSegment> segments = extract_lines(frame, params_.lines, sums_).segments;
-  return pair_with_previous(segments);
+  return pair_with_previous(segments, extraction_sums_);
 }
 
 std::vector<TrackedSegment> LineTracker::track(ImageView<const Gray8> frame, const std::vector<LineSegment>& segments) {
   require_frame_size(frame);
-  sums_ = integral_sum(frame);
-  return pair_with_previous(segments);
+  return pair_with_previous(segments, integral_sum(frame));
 }
 
 void LineTracker::require_frame_size(ImageView<const Gray8> frame) {
@@ -39,8 +38,8 @@ void LineTracker::require_frame_size(ImageView<const Gray8> frame) {
   width_ = frame.width(), height_ = frame.height();
 }
 
-std::vector<TrackedSegment> LineTracker::pair_with_previous(const std::vector<LineSegment>& segments) {
-  const IntegralSum& sums = sums_;
+std::vector<TrackedSegment> LineTracker::pair_with_previous(const std::vector<LineSegment>& segments,
+                                                            const IntegralSum& sums) {
   const int half = params_.side_box / 2;
   // Mean of the box centred on (x, y), clamped to the image.
   const auto box_mean = [&](double x, double y) {
