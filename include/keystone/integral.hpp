@@ -31,13 +31,16 @@ class IntegralImage {
   template <typename T>
   explicit IntegralImage(ImageView<const T> image, bool squared = false)
       : table_(image.width() + 1, image.height() + 1, Acc{0}) {
-    for (int y = 0; y < image.height(); ++y) {
-      if constexpr (std::is_same_v<T, Gray8> && std::is_same_v<Acc, std::uint32_t>) {
-        if (!squared) {
+    // Plain sums of 8-bit pixels take the vectorised row.
+    if constexpr (std::is_same_v<T, Gray8> && std::is_same_v<Acc, std::uint32_t>) {
+      if (!squared) {
+        for (int y = 0; y < image.height(); ++y) {
           integral_sum_row(image.row(y), table_.row(y), table_.row(y + 1), image.width());
-          continue;
         }
+        return;
       }
+    }
+    for (int y = 0; y < image.height(); ++y) {
       const T* src = image.row(y);
       const Acc* above = table_.row(y);
       Acc* out = table_.row(y + 1);
