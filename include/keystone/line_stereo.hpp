@@ -10,10 +10,11 @@
 //      y - offset(x),
 //   3. per horizontal band (a scanline every band_height rows), the segments
 //      crossing it, ordered by x, each described by the mean gray level of small
-//      boxes on its two sides (summed on the integral images step 1 built), its
-//      direction and strength; dynamic programming pairs left and right crossings
-//      in order (the ordering constraint), paying the descriptor distance for a
-//      pair and occlusion_cost for each crossing left unpaired,
+//      boxes on its two sides (summed on integral images kept only for the rows
+//      the scanlines reach), its direction and strength; dynamic programming
+//      pairs left and right crossings in order (the ordering constraint), paying
+//      the descriptor distance for a pair and occlusion_cost for each crossing
+//      left unpaired,
 //   4. each left segment takes the right segment it was paired with in most
 //      bands, when that choice is mutual; the pair is matched over the rows where
 //      both segments exist (segments that overlap only partly still match),

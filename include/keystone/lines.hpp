@@ -84,7 +84,7 @@ struct LineExtraction {
 
 LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params = {});
 // The same, also handing back stage 1's integral image of `image`, for a caller
-// that reads more box sums from it (the line stereo's descriptors).
+// that reads more box sums from it (the line tracker's descriptors).
 LineExtraction extract_lines(ImageView<const Gray8> image, const LineParams& params, IntegralSum& integral);
 
 }  // namespace keystone

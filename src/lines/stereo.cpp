@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -182,28 +183,70 @@ struct Crossing {
   double angle = 0;          // the segment's direction
 };
 
+// A view's integral image, kept only for the rows the current scanline's side boxes
+// reach: the scanlines go down the image, so a ring of table rows serves them, in
+// cache, where a full table four times the view's size would have to be faulted into
+// memory every frame (page faults took a fifth of the stereo's time when it kept the
+// extraction's full tables). Table row y lives in slot y % slots.
+class IntegralRows {
+ public:
+  // `slots`: how many consecutive table rows the reads may span, at most the table's.
+  IntegralRows(ImageView<const Gray8> image, int slots)
+      : image_(image), slots_(std::min(slots, image.height() + 1)), table_(static_cast<std::size_t>(slots_) * stride()) {}
+
+  // Sum over the pixels of r, which must lie inside the image. Each read's last
+  // table row may only move down from one read to the next, and its first may lie
+  // at most slots - 1 rows above the lowest row read so far.
+  std::uint32_t box(Rect r) {
+    const int y1 = r.y + r.height;
+    for (; computed_ <= y1; ++computed_) {
+      integral_sum_row(image_.row(computed_ - 1), row(computed_ - 1), row(computed_), image_.width());
+    }
+    assert(r.y > computed_ - 1 - slots_);
+    const std::uint32_t* top = row(r.y);
+    const std::uint32_t* bottom = row(y1);
+    const int x1 = r.x + r.width;
+    return bottom[x1] - bottom[r.x] - top[x1] + top[r.x];
+  }
+
+ private:
+  std::size_t stride() const { return static_cast<std::size_t>(image_.width()) + 1; }
+  std::uint32_t* row(int y) { return table_.data() + static_cast<std::size_t>(y % slots_) * stride(); }
+
+  ImageView<const Gray8> image_;
+  int slots_;
+  std::vector<std::uint32_t> table_;  // row 0 zeros
+  int computed_ = 1;                  // table rows 0 .. computed_ - 1 are summed
+};
+
 class Describer {
  public:
-  // `sums`: the view's integral image, which outlives the describer.
-  Describer(const IntegralSum& sums, const LineStereoParams& p)
-      : sums_(sums), width_(p.side_width), half_height_(p.side_half_height) {}
+  // `image`: the view, which outlives the describer; the scanlines that follow it
+  // are left rows followed along y - offset(x).
+  Describer(ImageView<const Gray8> image, const VerticalOffset& offset, const LineStereoParams& p)
+      : offset_(offset),
+        width_(p.side_width),
+        half_height_(p.side_half_height),
+        image_width_(image.width()),
+        image_height_(image.height()),
+        sums_(image, ring_rows(image, offset, p)) {}
 
-  // The crossings of the scanline of left row y, followed in this view along
-  // y - offset(x), by the usable segments in candidates, sorted by x. Crossings
-  // whose side boxes leave the image are skipped.
-  void crossings(double y, const VerticalOffset& offset, const std::vector<int>& candidates,
-                 const std::vector<RowLine>& lines, std::vector<Crossing>& out) const {
+  // The crossings of the scanline of left row y by the usable segments in
+  // candidates, sorted by x. Crossings whose side boxes leave the image are
+  // skipped. Scanlines come down the image.
+  void crossings(double y, const std::vector<int>& candidates, const std::vector<RowLine>& lines,
+                 std::vector<Crossing>& out) {
     out.clear();
     const int rows = 2 * half_height_ + 1;
     const float norm = 1.0f / static_cast<float>(width_ * rows);
     for (const int i : candidates) {
       const RowLine& l = lines[static_cast<std::size_t>(i)];
-      const double x = l.x_on(y, offset), here = y - offset.at(x);
+      const double x = l.x_on(y, offset_), here = y - offset_.at(x);
       const int row = static_cast<int>(std::lround(here));
-      if (here < l.y_min || here > l.y_max || row - half_height_ < 0 || row + half_height_ >= sums_.height()) continue;
+      if (here < l.y_min || here > l.y_max || row - half_height_ < 0 || row + half_height_ >= image_height_) continue;
       const int west_end = static_cast<int>(std::floor(x - l.side_offset));  // last column of the west box
       const int east_start = static_cast<int>(std::ceil(x + l.side_offset));
-      if (west_end - width_ + 1 < 0 || east_start + width_ > sums_.width()) continue;
+      if (west_end - width_ + 1 < 0 || east_start + width_ > image_width_) continue;
       const Rect west{west_end - width_ + 1, row - half_height_, width_, rows};
       const Rect east{east_start, row - half_height_, width_, rows};
       out.push_back(
@@ -213,8 +256,19 @@ class Describer {
   }
 
  private:
-  const IntegralSum& sums_;
-  int width_, half_height_;
+  // A scanline at left row y reads, where x lies inside the image, rows
+  // lround(y - offset(x)) +- half_height, between the offset's extremes across the
+  // width: the table rows from floor(y - high) - half_height to
+  // ceil(y - low) + half_height + 1. Scanlines lower down read lower rows.
+  static int ring_rows(ImageView<const Gray8> image, const VerticalOffset& o, const LineStereoParams& p) {
+    const double low = std::min(o.at(0), o.at(image.width())), high = std::max(o.at(0), o.at(image.width()));
+    const double span = std::ceil(high - low) + 2 * p.side_half_height + 4;
+    return span < image.height() + 1 ? static_cast<int>(span) : image.height() + 1;
+  }
+
+  VerticalOffset offset_;
+  int width_, half_height_, image_width_, image_height_;
+  IntegralRows sums_;
 };
 
 // The segments that may cross each band's scanline, listed once per band. A
@@ -624,14 +678,8 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
           "line stereo: left and right images differ in size");
   LineStereoResult result;
   Stopwatch total, stage;
-  // The descriptors' side boxes are summed on the extraction's integral images. Both
-  // tables exist before either extraction, which fills them in place: allocated by
-  // each extraction they made a run over the Middlebury pairs fault in 3 times as
-  // many pages, the allocator no longer reusing the same memory from pair to pair.
-  const auto blank_table = [&] { return IntegralSum(Image<std::uint32_t>(left.width() + 1, left.height() + 1)); };
-  IntegralSum left_sums = blank_table(), right_sums = blank_table();
-  result.left = extract_lines(left, params.lines, left_sums).segments;
-  result.right = extract_lines(right, params.lines, right_sums).segments;
+  result.left = extract_lines(left, params.lines).segments;
+  result.right = extract_lines(right, params.lines).segments;
   result.timing.lines = stage.lap_ms();
   result.offset = estimate_vertical_offset(left, right, params.max_dy);
   result.timing.shake = stage.lap_ms();
@@ -644,15 +692,14 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
       band_members(left_lines, bands, params.band_height, none, left.width());
   const std::vector<std::vector<int>> right_members =
       band_members(right_lines, bands, params.band_height, result.offset, left.width());
-  const Describer left_describer(left_sums, params), right_describer(right_sums, params);
+  Describer left_describer(left, none, params), right_describer(right, result.offset, params);
   ScanlineMatcher matcher(params);
   std::vector<Crossing> left_crossings, right_crossings;
   std::vector<Vote> votes;
   for (int k = 0; k < bands; ++k) {
     const double row = k * params.band_height + params.band_height / 2;
-    left_describer.crossings(row, none, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
-    right_describer.crossings(row, result.offset, right_members[static_cast<std::size_t>(k)], right_lines,
-                              right_crossings);
+    left_describer.crossings(row, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
+    right_describer.crossings(row, right_members[static_cast<std::size_t>(k)], right_lines, right_crossings);
     matcher.match(left_crossings, right_crossings, row, votes);
   }
   const std::vector<PairTally> pairs =
