@@ -64,6 +64,10 @@ set_source_files_properties(src/faces/train_window.cpp PROPERTIES COMPILE_OPTION
 # Its region growing is a short, branchy loop whose speed moved by 7 % with the code
 # placed before it; loops aligned to 32 bytes keep it at the faster end.
 set_source_files_properties(src/lines/extract.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off;-falign-loops=32")
+# Line stereo: without errno and floating-point traps (the code reads no flags), lround,
+# floor and ceil, taken per crossing and per painted row, are inlined instead of called
+# (the same values).
+set_source_files_properties(src/lines/stereo.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 # Frame sources and rectification (src/camera/) use OpenCV's videoio and calib3d:
 # they are a library of their own, so that keystone_lib never links OpenCV.

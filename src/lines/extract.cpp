@@ -228,8 +228,11 @@ int strength_bin(float magnitude) {
 
 struct RidgeMap {
   int width = 0, blocks_per_row = 0;
-  std::vector<RidgeDirection> directions;  // by number
-  std::vector<RidgeFeatures> features;     // by number
+  // By number, room for a thinned pixel per pixel: only the pages the listed
+  // pixels reach are ever touched.
+  std::unique_ptr<RidgeDirection[]> directions;
+  std::unique_ptr<RidgeFeatures[]> features;
+  std::int32_t count = 0;                  // thinned pixels listed
   std::vector<std::int32_t> block_first;   // number of each block's first thinned pixel, row by row
   Image<std::uint8_t> rank;
   std::vector<std::int32_t> bin_count = std::vector<std::int32_t>(kStrengthBins, 0);  // by strength_bin()
@@ -261,18 +264,22 @@ std::uint64_t block_bits(const std::uint8_t* flags) {
 void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, RidgeMap& map) {
   std::int32_t* block_first = map.block_first.data() + static_cast<std::ptrdiff_t>(y) * map.blocks_per_row;
   std::uint8_t* rank = map.rank.row(y);
+  RidgeDirection* directions = map.directions.get();
+  RidgeFeatures* features = map.features.get();
+  std::int32_t n = map.count;
   for (int block = 0; block < map.blocks_per_row; ++block) {
-    block_first[block] = static_cast<std::int32_t>(map.features.size());
+    block_first[block] = n;
     int cell = 1;
-    for (std::uint64_t bits = block_bits(ridge + block * kBlock); bits != 0; bits &= bits - 1, ++cell) {
+    for (std::uint64_t bits = block_bits(ridge + block * kBlock); bits != 0; bits &= bits - 1, ++cell, ++n) {
       const int x = block * kBlock + std::countr_zero(bits);
       const float m = g.magnitude[x];
       rank[x] = static_cast<std::uint8_t>(cell);
-      map.directions.push_back({g.gx[x] / m, g.gy[x] / m});
-      map.features.push_back({x, m, g.gx[x], g.gy[x]});
+      directions[n] = {g.gx[x] / m, g.gy[x] / m};
+      features[n] = {x, m, g.gx[x], g.gy[x]};
       ++map.bin_count[static_cast<std::size_t>(strength_bin(m))];
     }
   }
+  map.count = n;
 }
 
 // Stages 1 to 3, band by band, each stage's time summed over the bands. Stage 1's
@@ -287,10 +294,9 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   map.blocks_per_row = (w + kBlock - 1) / kBlock;
   map.rank = Image<std::uint8_t>(w, h, 0);
   map.block_first.assign(static_cast<std::size_t>(map.blocks_per_row) * static_cast<std::size_t>(h), 0);
-  // Room for a thinned pixel per pixel: the lists never grow (no copies), and the
-  // pages they never reach cost nothing.
-  map.directions.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  map.features.reserve(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  map.directions = std::make_unique_for_overwrite<RidgeDirection[]>(pixels);
+  map.features = std::make_unique_for_overwrite<RidgeFeatures[]>(pixels);
   // The band's gradient rows need table rows from s above its first row to s + 1
   // below its last; thinning lags one row and needs one more row above it.
   RowRing<std::uint32_t> table =
@@ -359,7 +365,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   timing.thinning += stage.lap_ms();
   // Row h - 1 holds no thinned pixels: its blocks close the numbering.
   std::fill(map.block_first.end() - map.blocks_per_row, map.block_first.end(),
-            static_cast<std::int32_t>(map.features.size()));
+            map.count);
   return map;
 }
 
@@ -390,7 +396,7 @@ Point2 principal_axis(double xx, double xy, double yy) {
   return {std::abs(e) / (2 * r * s), std::copysign(s, e)};
 }
 
-Fit fit_line(std::span<const Pixel> region, const std::vector<RidgeFeatures>& features) {
+Fit fit_line(std::span<const Pixel> region, std::span<const RidgeFeatures> features) {
   double sw = 0, sx = 0, sy = 0, sgx = 0, sgy = 0;
   for (const Pixel p : region) {
     const RidgeFeatures& f = features[static_cast<std::size_t>(p.index)];
@@ -462,8 +468,7 @@ unsigned free_neighbours(const std::uint8_t* centre, int w) {
 // of the region's mean orientation. Orientations are compared as unit vectors
 // (dot product against cos(tolerance)), which needs no trigonometry per pixel.
 std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
-  const std::vector<RidgeDirection>& directions = map.directions;
-  const std::vector<RidgeFeatures>& features = map.features;
+  const std::span<const RidgeFeatures> features(map.features.get(), static_cast<std::size_t>(map.count));
   const int w = map.width, h = map.rank.height();
   // Strongest first, by a counting sort on the magnitude in quarter levels; scan
   // order within a bin keeps the result independent of any sort's tie-breaking.
@@ -492,7 +497,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // that joined a step or more before, not the one that joined last.
   // Left uninitialised: most regions are small.
   const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
-  const auto grow = [&, work = work.get(), directions = directions.data()](const Seed seed, std::uint8_t& seed_cell) {
+  const auto grow = [&, work = work.get(), directions = map.directions.get()](const Seed seed, std::uint8_t& seed_cell) {
     work[0] = {seed.x, seed.y, map.number(seed.x, seed.y, seed_cell)};
     seed_cell = 0;
     std::size_t region_size = 1;

@@ -529,10 +529,13 @@ void interpolated_columns(ImageView<const Gray8> image, int c0, int count, doubl
   const Gray8* r0 = image.row(y0);
   const Gray8* r1 = image.row(std::min(y0 + 1, image.height() - 1));
   out.resize(static_cast<std::size_t>(count));
-  for (int k = 0; k < count; ++k) {
-    const int x = std::clamp(c0 + k, 0, image.width() - 1);
-    out[static_cast<std::size_t>(k)] = r0[x] + fy * static_cast<float>(r1[x] - r0[x]);
-  }
+  float* v = out.data();
+  const auto at = [&](int x) { return r0[x] + fy * static_cast<float>(r1[x] - r0[x]); };
+  // Clamped only where the columns leave the image.
+  const int inside_from = std::clamp(-c0, 0, count), inside_to = std::clamp(image.width() - c0, inside_from, count);
+  for (int k = 0; k < inside_from; ++k) v[k] = at(0);
+  for (int k = inside_from; k < inside_to; ++k) v[k] = at(c0 + k);
+  for (int k = inside_to; k < count; ++k) v[k] = at(image.width() - 1);
 }
 
 // How well the pixels across a matched segment agree between the views at the
@@ -580,47 +583,48 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
 // Where the left pixels x0, x0 + 1, ... of a row look alike in the right view at
 // disparity d: the range of right levels each one's Birchfield-Tomasi dissimilarity
 // measures against, spanned at xr = x - d and halfway from xr to the samples at
-// xr - 1/2 and xr + 1/2, mapped onto the left view's levels.
+// xr - 1/2 and xr + 1/2, mapped onto the left view's levels. The right columns are
+// interpolated once per row; a pixel's range is worked out only when it is asked
+// for, as a line's own pixels and those a more confident match painted never are.
 class RightRanges {
  public:
-  // Pixels x0 .. x0 + count - 1 of left row y, their ranges mapped by the match's
-  // left = gain right + bias.
-  void fill(ImageView<const Gray8> right, int x0, int count, int y, double d, const VerticalOffset& offset,
-            double gain, double bias) {
-    const double first = x0 - d, yr = y - offset.at(first + 0.5 * (count - 1));
-    // Outside the right view every level is alike.
-    low_.assign(static_cast<std::size_t>(count), -std::numeric_limits<double>::infinity());
-    high_.assign(static_cast<std::size_t>(count), std::numeric_limits<double>::infinity());
-    if (yr < 0 || yr + 1 >= right.height()) return;
+  // Pixels x0 .. x0 + count - 1 of left row y.
+  void fill(ImageView<const Gray8> right, int x0, int count, int y, double d, const VerticalOffset& offset) {
+    x0_ = x0, width_ = right.width(), first_ = x0 - d;
+    const double yr = y - offset.at(first_ + 0.5 * (count - 1));
+    inside_ = yr >= 0 && yr + 1 < right.height();
+    if (!inside_) return;
     // Every sample lies fx past a column, the first's past c0.
-    const int c0 = static_cast<int>(std::floor(first - 0.5));
-    const auto fx = static_cast<float>(first - 0.5 - c0);
+    const int c0 = static_cast<int>(std::floor(first_ - 0.5));
+    fx_ = static_cast<float>(first_ - 0.5 - c0);
     interpolated_columns(right, c0, count + 2, yr, columns_);
-    for (int k = 0; k < count; ++k) {
-      const double xr = first + k;
-      if (xr - 0.5 < 0 || xr + 1.5 >= right.width()) continue;
-      const float* v = columns_.data() + k;
-      const float west_sample = v[0] + fx * (v[1] - v[0]), east_sample = v[1] + fx * (v[2] - v[1]);
-      // xr lies half a pixel east of xr - 1/2: in the first column pair or the second.
-      const float centre = fx < 0.5f ? v[0] + (fx + 0.5f) * (v[1] - v[0]) : v[1] + (fx - 0.5f) * (v[2] - v[1]);
-      const float west = 0.5f * (centre + west_sample), east = 0.5f * (centre + east_sample);
-      const float low = std::min({centre, west, east}), high = std::max({centre, west, east});
-      // The map is a line: the range's ends map to the mapped range's ends.
-      const auto i = static_cast<std::size_t>(k);
-      low_[i] = gain * (gain >= 0 ? low : high) + bias;
-      high_[i] = gain * (gain >= 0 ? high : low) + bias;
-    }
   }
 
-  // Whether the k-th pixel, of level l, is within max_difference of its mapped range.
-  bool alike(int k, double l, double max_difference) const {
-    const auto i = static_cast<std::size_t>(k);
-    return std::max({0.0, l - high_[i], low_[i] - l}) <= max_difference;
+  // Whether pixel x, of level l, is within max_difference of its range mapped by the
+  // match's left = gain right + bias. Outside the right view every level is alike.
+  bool alike(int x, double l, double gain, double bias, double max_difference) const {
+    const int k = x - x0_;
+    const double xr = first_ + k;
+    if (!inside_ || xr - 0.5 < 0 || xr + 1.5 >= width_) return true;
+    const float* v = columns_.data() + k;
+    const float fx = fx_;
+    const float west_sample = v[0] + fx * (v[1] - v[0]), east_sample = v[1] + fx * (v[2] - v[1]);
+    // xr lies half a pixel east of xr - 1/2: in the first column pair or the second.
+    const float centre = fx < 0.5f ? v[0] + (fx + 0.5f) * (v[1] - v[0]) : v[1] + (fx - 0.5f) * (v[2] - v[1]);
+    const float west = 0.5f * (centre + west_sample), east = 0.5f * (centre + east_sample);
+    const float low = std::min({centre, west, east}), high = std::max({centre, west, east});
+    // The map is a line: the range's ends map to the mapped range's ends.
+    const double mapped_low = gain * (gain >= 0 ? low : high) + bias;
+    const double mapped_high = gain * (gain >= 0 ? high : low) + bias;
+    return std::max({0.0, l - mapped_high, mapped_low - l}) <= max_difference;
   }
 
  private:
   std::vector<float> columns_;
-  std::vector<double> low_, high_;
+  int x0_ = 0, width_ = 0;
+  double first_ = 0;
+  bool inside_ = false;
+  float fx_ = 0;
 };
 
 // Disparity along each matched segment and paint_width pixels on each side that
@@ -657,11 +661,11 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
       }
       const int first = std::max(0, x0), last = std::min(w - 1, x1);
       if (first > last) continue;
-      ranges.fill(right_image, first, last - first + 1, y, d, offset, m.gain, m.bias);
+      ranges.fill(right_image, first, last - first + 1, y, d, offset);
       for (int x = first; x <= last; ++x) {
         if (confidence(x, y) >= m.confidence) continue;
         const bool own = x >= own_first && x <= own_last;
-        if (!own && !ranges.alike(x - first, left_image(x, y), p.max_paint_difference)) continue;
+        if (!own && !ranges.alike(x, left_image(x, y), m.gain, m.bias, p.max_paint_difference)) continue;
         confidence(x, y) = static_cast<float>(m.confidence);
         disparity(x, y) = d;
       }
