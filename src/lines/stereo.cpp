@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <vector>
 
 #include "keystone/draw.hpp"
@@ -234,7 +235,7 @@ class Describer {
   // The crossings of the scanline of left row y by the usable segments in
   // candidates, sorted by x. Crossings whose side boxes leave the image are
   // skipped. Scanlines come down the image.
-  void crossings(double y, const std::vector<int>& candidates, const std::vector<RowLine>& lines,
+  void crossings(double y, std::span<const int> candidates, const std::vector<RowLine>& lines,
                  std::vector<Crossing>& out) {
     out.clear();
     const int rows = 2 * half_height_ + 1;
@@ -271,22 +272,41 @@ class Describer {
   IntegralRows sums_;
 };
 
-// The segments that may cross each band's scanline, listed once per band. A
+// The segments that may cross each band's scanline, listed once per band, in
+// segment order: band k's are members[first[k]] .. members[first[k + 1] - 1]. A
 // view offset by o sees scanline k (left row k band_height + band_height / 2) at
 // that row minus o(x), somewhere between the offset's extremes across the width.
-std::vector<std::vector<int>> band_members(const std::vector<RowLine>& lines, int bands, int band_height,
-                                           const VerticalOffset& o, int width) {
-  std::vector<std::vector<int>> members(static_cast<std::size_t>(bands));
+struct BandMembers {
+  std::vector<int> first, members;
+  std::span<const int> band(int k) const {
+    const auto from = static_cast<std::size_t>(first[static_cast<std::size_t>(k)]);
+    return {members.data() + from, static_cast<std::size_t>(first[static_cast<std::size_t>(k) + 1]) - from};
+  }
+};
+
+BandMembers band_members(const std::vector<RowLine>& lines, int bands, int band_height, const VerticalOffset& o,
+                         int width) {
   const double low = std::min(o.at(0), o.at(width)), high = std::max(o.at(0), o.at(width));
+  // Each usable segment's bands, clipped to the image's: counted, then listed.
+  std::vector<std::pair<int, int>> spans(lines.size(), {0, -1});
+  BandMembers out;
+  out.first.assign(static_cast<std::size_t>(bands) + 1, 0);
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (!lines[i].usable) continue;
     const auto first = static_cast<int>(std::ceil((lines[i].y_min + low - band_height / 2) / band_height));
     const auto last = static_cast<int>(std::floor((lines[i].y_max + high - band_height / 2) / band_height));
-    for (int k = std::max(first, 0); k <= std::min(last, bands - 1); ++k) {
-      members[static_cast<std::size_t>(k)].push_back(static_cast<int>(i));
+    spans[i] = {std::max(first, 0), std::min(last, bands - 1)};
+    for (int k = spans[i].first; k <= spans[i].second; ++k) ++out.first[static_cast<std::size_t>(k) + 1];
+  }
+  std::partial_sum(out.first.begin(), out.first.end(), out.first.begin());
+  out.members.resize(static_cast<std::size_t>(out.first.back()));
+  std::vector<int> next(out.first.begin(), out.first.end() - 1);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    for (int k = spans[i].first; k <= spans[i].second; ++k) {
+      out.members[static_cast<std::size_t>(next[static_cast<std::size_t>(k)]++)] = static_cast<int>(i);
     }
   }
-  return members;
+  return out;
 }
 
 // One scanline's pairing of a left and a right segment.
@@ -692,18 +712,16 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
   const std::vector<RowLine> right_lines = row_lines(result.right, params);
   const int bands = left.height() / params.band_height;
   const VerticalOffset none;
-  const std::vector<std::vector<int>> left_members =
-      band_members(left_lines, bands, params.band_height, none, left.width());
-  const std::vector<std::vector<int>> right_members =
-      band_members(right_lines, bands, params.band_height, result.offset, left.width());
+  const BandMembers left_members = band_members(left_lines, bands, params.band_height, none, left.width());
+  const BandMembers right_members = band_members(right_lines, bands, params.band_height, result.offset, left.width());
   Describer left_describer(left, none, params), right_describer(right, result.offset, params);
   ScanlineMatcher matcher(params);
   std::vector<Crossing> left_crossings, right_crossings;
   std::vector<Vote> votes;
   for (int k = 0; k < bands; ++k) {
     const double row = k * params.band_height + params.band_height / 2;
-    left_describer.crossings(row, left_members[static_cast<std::size_t>(k)], left_lines, left_crossings);
-    right_describer.crossings(row, right_members[static_cast<std::size_t>(k)], right_lines, right_crossings);
+    left_describer.crossings(row, left_members.band(k), left_lines, left_crossings);
+    right_describer.crossings(row, right_members.band(k), right_lines, right_crossings);
     matcher.match(left_crossings, right_crossings, row, votes);
   }
   const std::vector<PairTally> pairs =
