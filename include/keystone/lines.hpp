@@ -6,8 +6,9 @@
 //   2. Haar gradient features: the difference of two adjacent boxes, horizontal
 //      and vertical, at a chosen scale, in eight look-ups each whatever the scale,
 //   3. gradient thinning: a pixel stays only where its gradient magnitude peaks
-//      across the edge; of those, only pixels in a group of three or more that
-//      agree in orientation with a neighbour go on (fewer make no segment),
+//      across the edge; of those, only pixels in a group of four or more that
+//      agree in orientation with a neighbour go on (three where min_length is at
+//      most 2 sqrt(2); smaller groups make no segment),
 //   4. binary segmentation: thinned pixels are grouped into line-support regions
 //      of 8-connected pixels whose gradient orientation agrees, and a line is
 //      fitted to each (principal axis, sub-pixel end points),

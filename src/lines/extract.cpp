@@ -174,30 +174,49 @@ KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_abo
   }
 }
 
-// Still stage 3: a thinned pixel of row y is kept for the segmentation (ridge 1) when
-// it, the neighbours it agrees with and the neighbours those agree with are three
-// pixels or more: its count plus its agreeing neighbours' counts reach 3, that is,
-// its component of agreeing neighbours has three pixels or more. A pixel no
-// neighbour agrees with starts a region of one pixel; a pair that agree only with
-// each other almost never grows past two, too short for any segment (a neighbour of
-// one can join through the pair's mean direction while agreeing with neither: on
-// Aloe at 640x480 32 of 4857 pairs grew, to 9 pixels at most). They are 29 % of the
-// thinned pixels there (the pairs 10 %), and dropping them here, vectorised, saves
-// their region growing. Byte lanes.
-KEYSTONE_ROW_LOOP void prune_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
+// Still stage 3: how many pixels a thinned pixel of row y reaches in two steps over
+// agreeing neighbours, counted with repeats: its count plus its agreeing neighbours'
+// counts. Byte lanes (at most 8 + 8 x 8).
+KEYSTONE_ROW_LOOP void reach_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
                                  const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below,
-                                 int w, std::uint8_t* __restrict ridge) {
+                                 int w, std::uint8_t* __restrict reach) {
   for (int x = 1; x + 1 < w; ++x) {
     const std::uint8_t a = agreeing[x];
     // The count of the neighbour at bit k if this pixel agrees with it, else 0.
     const auto through = [a](int k, std::uint8_t neighbour_count) {
       return static_cast<std::uint8_t>(-(a >> k & 1) & neighbour_count);
     };
-    const auto reach = static_cast<std::uint8_t>(
+    reach[x] = static_cast<std::uint8_t>(
         count[x] + through(0, count_above[x - 1]) + through(1, count_above[x]) + through(2, count_above[x + 1]) +
         through(3, count[x - 1]) + through(4, count[x + 1]) + through(5, count_below[x - 1]) +
         through(6, count_below[x]) + through(7, count_below[x + 1]));
-    ridge[x] = static_cast<std::uint8_t>(reach >= 3);
+  }
+}
+
+// Still stage 3: a thinned pixel of row y is kept for the segmentation (ridge 1) when
+// it, or a neighbour it agrees with, reaches min_reach (reach_row()). With 3 that
+// keeps the components of agreeing neighbours of three pixels or more (the pixel's
+// own reach is 3 then). With 5 it keeps every pixel of a component of five or more
+// (a pixel whose neighbours all have one neighbour is the centre of a star; else
+// it, or a neighbour, has two neighbours of which one has two more), and of four,
+// and drops those of at most three pixels, bar a triangle. A region of three pixels
+// spans at most 2 sqrt(2): at longer min_length they give no segment, and on the
+// Middlebury pairs they were a third of the regions grown (a few of their pixels
+// did join a larger region, through its mean direction, agreeing with none of its
+// pixels). Byte lanes.
+KEYSTONE_ROW_LOOP void keep_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict reach_above,
+                                const std::uint8_t* __restrict reach, const std::uint8_t* __restrict reach_below,
+                                std::uint8_t min_reach, int w, std::uint8_t* __restrict ridge) {
+  for (int x = 1; x + 1 < w; ++x) {
+    const std::uint8_t a = agreeing[x];
+    // 1 where the neighbour at bit k agrees with this pixel and reaches min_reach.
+    const auto through = [a, min_reach](int k, std::uint8_t neighbour_reach) {
+      return static_cast<std::uint8_t>(a >> k & (neighbour_reach >= min_reach ? 1 : 0));
+    };
+    ridge[x] = static_cast<std::uint8_t>(
+        (reach[x] >= min_reach ? 1 : 0) | through(0, reach_above[x - 1]) | through(1, reach_above[x]) |
+        through(2, reach_above[x + 1]) | through(3, reach[x - 1]) | through(4, reach[x + 1]) |
+        through(5, reach_below[x - 1]) | through(6, reach_below[x]) | through(7, reach_below[x + 1]));
   }
 }
 
@@ -307,26 +326,32 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   // comparing against min_gradient.
   float threshold = static_cast<float>(params.min_gradient);
   if (threshold < params.min_gradient) threshold = std::nextafter(threshold, std::numeric_limits<float>::infinity());
-  // The thinned rows: row y is listed once row y + 2 is thinned.
-  RowRing<float> kept_gx(3, w), kept_gy(3, w), kept_magnitude(3, w);
+  // The thinned rows: row y is listed once row y + 3 is thinned.
+  RowRing<float> kept_gx(4, w), kept_gy(4, w), kept_magnitude(4, w);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
   const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
   const auto min_sin = static_cast<float>(std::sin(params.min_edge_angle));
-  // The forward agreement of row y waits for row y + 1, the pruning of row y for the
-  // agreement of row y + 1. Columns 0 and w - 1 and rows 0 and h - 1 agree with
-  // nothing: zeros.
-  RowRing<std::uint8_t> forward(2, w), agreeing(2, w), agree_count(3, w);
+  // The forward agreement of row y waits for row y + 1, the reach of row y for the
+  // agreement of row y + 1, the pruning of row y for the reach of row y + 1. Columns
+  // 0 and w - 1 and rows 0 and h - 1 agree with nothing: zeros.
+  RowRing<std::uint8_t> forward(2, w), agreeing(3, w), agree_count(3, w), reach(3, w);
   std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.blocks_per_row * kBlock), 0);
-  const auto prune_and_list = [&](int y) {
-    prune_row(agreeing.row(y), agree_count.row(y - 1), agree_count.row(y), agree_count.row(y + 1), w, ridge.data());
+  const std::uint8_t min_reach = params.min_length > 2 * std::numbers::sqrt2 ? 5 : 3;
+  const auto keep_and_list = [&](int y) {
+    keep_row(agreeing.row(y), reach.row(y - 1), reach.row(y), reach.row(y + 1), min_reach, w, ridge.data());
     list_ridge_row(kept_row(y), ridge.data(), y, map);
   };
-  // Once row y is thinned (or, y = h - 1, cleared): the agreement of row y - 1, and
-  // the pruning and listing of row y - 2.
+  // Row y's reach, then row y - 1's pruning and listing.
+  const auto reach_keep_and_list = [&](int y) {
+    reach_row(agreeing.row(y), agree_count.row(y - 1), agree_count.row(y), agree_count.row(y + 1), w, reach.row(y));
+    if (y >= 2) keep_and_list(y - 1);
+  };
+  // Once row y is thinned (or, y = h - 1, cleared): the agreement of row y - 1, the
+  // reach of row y - 2, and the pruning and listing of row y - 3.
   const auto after_thinning = [&](int y) {
     agree_forward_row(kept_row(y - 1), kept_row(y), min_cos, w, forward.row(y - 1));
     neighbours_row(forward.row(y - 2), forward.row(y - 1), w, agreeing.row(y - 1), agree_count.row(y - 1));
-    if (y >= 3) prune_and_list(y - 2);
+    if (y >= 3) reach_keep_and_list(y - 2);
   };
   std::fill(table.row(0), table.row(0) + w + 1, 0u);
   int table_rows = 1;  // rows 0 .. table_rows - 1 computed
@@ -356,12 +381,14 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     }
     timing.thinning += stage.lap_ms();
   }
-  // Rows 0 and h - 1 have no thinned pixels; row 0's slots were zero until row 3 was thinned.
+  // Rows 0 and h - 1 have no thinned pixels; row 0's slots were zero until row 4 was thinned.
   clear_columns(kept_row(h - 1), 0, w);
   after_thinning(h - 1);
-  // Row h - 1's count slot still holds row h - 4's counts.
+  // Row h - 1's count and reach slots still hold row h - 4's.
   std::fill(agree_count.row(h - 1), agree_count.row(h - 1) + w, std::uint8_t{0});
-  prune_and_list(h - 2);
+  reach_keep_and_list(h - 2);
+  std::fill(reach.row(h - 1), reach.row(h - 1) + w, std::uint8_t{0});
+  keep_and_list(h - 2);
   timing.thinning += stage.lap_ms();
   // Row h - 1 holds no thinned pixels: its blocks close the numbering.
   std::fill(map.block_first.end() - map.blocks_per_row, map.block_first.end(),

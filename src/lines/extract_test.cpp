@@ -124,6 +124,24 @@ TEST(ExtractLines, MinEdgeAngleDropsNearHorizontalEdgesOnly) {
   EXPECT_GT(kept, 40);
 }
 
+// A bar five rows tall: at its left end a vertical edge of three thinned pixels, in
+// a row and agreeing with nothing else. A segment of min_length 2 may be that short;
+// one of 5 may not, and the pruning drops those pixels before region growing.
+TEST(ExtractLines, ThreePixelsMakeASegmentOnlyWhereMinLengthAllowsIt) {
+  Image<Gray8> image(24, 24, 60);
+  for (int y = 10; y < 15; ++y) {
+    for (int x = 12; x < 24; ++x) image(x, y) = 200;
+  }
+  const auto three_pixel_segments = [&](double min_length) {
+    LineParams params;
+    params.min_length = min_length;
+    const std::vector<LineSegment> segments = extract_lines(image, params).segments;
+    return std::count_if(segments.begin(), segments.end(), [](const LineSegment& s) { return s.support == 3; });
+  };
+  EXPECT_EQ(three_pixel_segments(2), 1);
+  EXPECT_EQ(three_pixel_segments(5), 0);
+}
+
 TEST(ExtractLines, TimesEveryStage) {
   const LineTiming t = extract_lines(square_image()).timing;
   for (const double ms : {t.integral, t.gradients, t.thinning, t.segmentation, t.cleanup}) {
@@ -189,21 +207,21 @@ TEST(ExtractLines, AloeOutputIsPinned) {
   ASSERT_EQ(image.width(), 641);
   ASSERT_EQ(image.height(), 555);
   const std::vector<LineSegment> segments = extract_lines(image).segments;
-  ASSERT_EQ(segments.size(), 714u);
+  ASSERT_EQ(segments.size(), 711u);
   long support = 0;
   double length = 0, strength = 0;
   for (const LineSegment& s : segments) support += s.support, length += s.length, strength += s.strength;
-  EXPECT_EQ(support, 13119);
-  EXPECT_NEAR(length, 11740.8056363946, 1e-6);
-  EXPECT_NEAR(strength, 27613.9368565662, 1e-6);
+  EXPECT_EQ(support, 13075);
+  EXPECT_NEAR(length, 11700.3496758288, 1e-6);
+  EXPECT_NEAR(strength, 27560.6450916902, 1e-6);
   struct Pinned {
     std::size_t index;
     double x1, y1, x2, y2;
     int support;
   };
   for (const Pinned& p : {Pinned{0, 465.998743, 447.543646, 412.999026, 447.421091, 54},
-                          Pinned{357, 283.955833, 55.816823, 293.862140, 53.428246, 11},
-                          Pinned{713, 616.000000, 518.000000, 601.000000, 518.000000, 16}}) {
+                          Pinned{357, 553.779256, 53.066361, 567.933743, 49.719764, 17},
+                          Pinned{710, 616.000000, 518.000000, 601.000000, 518.000000, 16}}) {
     const LineSegment& s = segments[p.index];
     EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
     EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
