@@ -14,7 +14,10 @@
 // bad-1/2/4 and MAE over the estimated pixels, pooled over all scenes' pixels. KITTI
 // raw has no disparity ground truth here: only coverage (share of all pixels with a
 // disparity) and time are reported for it. Times are the median of --repeat runs in
-// thread CPU time, single thread (cv::setNumThreads(1)), without file input.
+// thread CPU time, single thread (cv::setNumThreads(1)), without file input, after one
+// untimed run; each method is set up once per scene (the peers' objects made, not
+// timed) and timed producing its own output (OpenCV's fixed-point map, converted to
+// floats untimed).
 //
 // --shake: the right image shifted down by 1, 2 and 3 px and rotated by 0.5 degrees
 // about its centre (cv::warpAffine, bilinear, borders replicated); the bad-2 and
@@ -33,6 +36,7 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -84,23 +88,43 @@ Image<GrayF> from_fixed_point(const cv::Mat& d) {
   return out;
 }
 
-using Method = std::function<Image<GrayF>(const Image<Gray8>&, const Image<Gray8>&, double range)>;
+// A method set up for one disparity range, as a robot sets it up once for its
+// cameras and then runs it frame after frame: `run` computes the method's own output
+// from a pair (the part timed), `disparity` turns the last run's output into a map in
+// the Middlebury convention (not timed: OpenCV's fixed-point map is what a user of it
+// gets). The peers' objects, with the buffers they keep from one compute() to the
+// next, are made here.
+struct Prepared {
+  std::function<void(const Image<Gray8>&, const Image<Gray8>&)> run;
+  std::function<Image<GrayF>()> disparity;
+};
+using Method = std::function<Prepared(double range)>;
 
 struct NamedMethod {
   const char* name;
-  Method run;
+  Method prepare;
 };
+
+// An OpenCV matcher's Prepared: compute() into a map kept between runs.
+template <typename Matcher>
+Prepared opencv_method(cv::Ptr<Matcher> matcher) {
+  const auto map = std::make_shared<cv::Mat>();
+  return {[matcher, map](const Image<Gray8>& l, const Image<Gray8>& r) { matcher->compute(as_mat(l), as_mat(r), *map); },
+          [map] { return from_fixed_point(*map); }};
+}
 
 std::vector<NamedMethod> methods() {
   return {
       {"keystone-lines",
-       [](const Image<Gray8>& l, const Image<Gray8>& r, double range) {
+       [](double range) {
          LineStereoParams p;
          p.max_disparity = range;
-         return line_stereo(l, r, p).disparity;
+         const auto result = std::make_shared<LineStereoResult>();
+         return Prepared{[p, result](const Image<Gray8>& l, const Image<Gray8>& r) { *result = line_stereo(l, r, p); },
+                         [result] { return result->disparity; }};
        }},
       {"opencv-bm",
-       [](const Image<Gray8>& l, const Image<Gray8>& r, double range) {
+       [](double range) {
          const cv::Ptr<cv::StereoBM> bm = cv::StereoBM::create(static_cast<int>(range), 15);
          bm->setPreFilterCap(31);
          bm->setTextureThreshold(10);
@@ -108,17 +132,12 @@ std::vector<NamedMethod> methods() {
          bm->setSpeckleWindowSize(100);
          bm->setSpeckleRange(32);
          bm->setDisp12MaxDiff(1);
-         cv::Mat d;
-         bm->compute(as_mat(l), as_mat(r), d);
-         return from_fixed_point(d);
+         return opencv_method(bm);
        }},
       {"opencv-sgbm",
-       [](const Image<Gray8>& l, const Image<Gray8>& r, double range) {
-         const cv::Ptr<cv::StereoSGBM> sgbm =
-             cv::StereoSGBM::create(0, static_cast<int>(range), 5, 8 * 25, 32 * 25, 1, 0, 10, 100, 32);
-         cv::Mat d;
-         sgbm->compute(as_mat(l), as_mat(r), d);
-         return from_fixed_point(d);
+       [](double range) {
+         return opencv_method(
+             cv::StereoSGBM::create(0, static_cast<int>(range), 5, 8 * 25, 32 * 25, 1, 0, 10, 100, 32));
        }},
   };
 }
@@ -128,9 +147,14 @@ struct Timed {
   double ms = 0;  // median thread CPU time
 };
 
+// One untimed run first, so that every method is timed in its steady state (the
+// peers' first compute() allocates their buffers), then the median of `repeat`.
 Timed run_timed(const Method& method, const Image<Gray8>& l, const Image<Gray8>& r, double range, int repeat) {
+  const Prepared prepared = method(range);
+  prepared.run(l, r);
   Timed t;
-  t.ms = keystone::bench::median_cpu_ms(repeat, [&] { t.disparity = method(l, r, range); });
+  t.ms = keystone::bench::median_cpu_ms(repeat, [&] { prepared.run(l, r); });
+  t.disparity = prepared.disparity();
   return t;
 }
 
@@ -198,7 +222,7 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
     nlohmann::json row = {{"scene", s.name}, {"max_disparity", s.range}};
     std::vector<double> ms(all.size());
     for (std::size_t k = 0; k < all.size(); ++k) {
-      const Timed t = run_timed(all[k].run, s.left, s.right, s.range, args.repeat);
+      const Timed t = run_timed(all[k].prepare, s.left, s.right, s.range, args.repeat);
       const DisparityMetrics m = evaluate_disparity(t.disparity, s.truth, s.evaluated);
       pools[k].add(m);
       ms[k] = t.ms;
@@ -216,7 +240,7 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
     const Image<Gray8> l = read_gray8(frame), r = read_gray8(right);
     nlohmann::json row = {{"frame", frame.filename().string()}, {"max_disparity", kKittiRange}};
     for (const NamedMethod& m : all) {
-      const Timed t = run_timed(m.run, l, r, kKittiRange, args.repeat);
+      const Timed t = run_timed(m.prepare, l, r, kKittiRange, args.repeat);
       row[m.name] = {{"coverage", coverage(t.disparity)}, {"ms", t.ms}};
       std::printf("%-34s %-15s coverage %5.1f%% %8.2f ms\n", ("kitti/" + frame.filename().string()).c_str(), m.name,
                   100 * coverage(t.disparity), t.ms);
@@ -284,7 +308,9 @@ void shake(const Args& args, const std::vector<LoadedScene>& scenes) {
     for (std::size_t k = 0; k < all.size(); ++k) {
       DisparityMetricsPool pool;
       for (const LoadedScene& s : scenes) {
-        const Image<GrayF> d = all[k].run(s.left, perturbed(s.right, p), s.range);
+        const Prepared prepared = all[k].prepare(s.range);
+        prepared.run(s.left, perturbed(s.right, p));
+        const Image<GrayF> d = prepared.disparity();
         pool.add(evaluate_disparity(d, s.truth, s.evaluated));
       }
       const DisparityMetrics pooled = pool.pooled();

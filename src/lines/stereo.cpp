@@ -332,32 +332,36 @@ class ScanlineMatcher {
 
   void match(const std::vector<Crossing>& left, const std::vector<Crossing>& right, double row,
              std::vector<Vote>& votes) {
-    candidates_.clear();
+    // Whether a pair of the disparity window qualifies is as unpredictable as the
+    // scene: every pair is written, and kept only where it does, without a branch.
+    std::size_t count = 0;
     std::size_t first = 0;
     for (std::size_t i = 0; i < left.size(); ++i) {
       // Right crossings sorted by x: the disparity window is a contiguous run.
       while (first < right.size() && left[i].x - right[first].x > p_.max_disparity) ++first;
-      for (std::size_t j = first; j < right.size() && left[i].x - right[j].x >= p_.min_disparity; ++j) {
+      std::size_t end = first;
+      while (end < right.size() && left[i].x - right[end].x >= p_.min_disparity) ++end;
+      if (candidates_.size() < count + (end - first)) candidates_.resize(count + (end - first));
+      for (std::size_t j = first; j < end; ++j) {
         // Angles lie in (-pi, pi]: their difference, wrapped, in [0, pi].
         const double difference = std::abs(left[i].angle - right[j].angle);
         const double turn = std::min(difference, 2 * std::numbers::pi - difference);
-        if (turn > p_.max_angle_difference) continue;
         const double west = std::abs(left[i].west - right[j].west), east = std::abs(left[i].east - right[j].east);
         const double degrees = turn * 180 / std::numbers::pi;
         const double cost = std::min(west, east) + p_.other_side_weight * std::max(west, east) + p_.angle_weight * degrees;
-        if (cost >= 2 * p_.occlusion_cost) continue;
-        candidates_.push_back({static_cast<int>(i), static_cast<int>(j), cost - 2 * p_.occlusion_cost, cost,
-                               static_cast<float>(west), static_cast<float>(east), -1});
+        candidates_[count] = {static_cast<int>(i), static_cast<int>(j), cost - 2 * p_.occlusion_cost, cost,
+                              static_cast<float>(west), static_cast<float>(east), -1};
+        count += static_cast<std::size_t>(!(turn > p_.max_angle_difference) & !(cost >= 2 * p_.occlusion_cost));
       }
     }
-    if (candidates_.empty()) return;
+    if (count == 0) return;
     // Candidates come grouped by left index: a group reads the tree before it
     // joins it, so a chain never pairs two candidates of the same left crossing.
     tree_.assign(right.size() + 1, {0.0, -1});
     int best = -1;
-    for (std::size_t start = 0; start < candidates_.size();) {
+    for (std::size_t start = 0; start < count;) {
       std::size_t end = start;
-      while (end < candidates_.size() && candidates_[end].i == candidates_[start].i) ++end;
+      while (end < count && candidates_[end].i == candidates_[start].i) ++end;
       for (std::size_t c = start; c < end; ++c) {
         const Entry before = prefix_min(candidates_[c].j);  // right indices below j
         candidates_[c].total = before.value + candidates_[c].gain;
@@ -412,7 +416,7 @@ class ScanlineMatcher {
   }
 
   const LineStereoParams& p_;
-  std::vector<Candidate> candidates_;
+  std::vector<Candidate> candidates_;  // room for every pair of a scanline's windows, from one scanline to the next
   std::vector<Entry> tree_;
 };
 
