@@ -120,7 +120,7 @@ std::vector<NamedMethod> methods() {
          LineStereoParams p;
          p.max_disparity = range;
          const auto result = std::make_shared<LineStereoResult>();
-         return Prepared{[p, result](const Image<Gray8>& l, const Image<Gray8>& r) { *result = line_stereo(l, r, p); },
+         return Prepared{[p, result](const Image<Gray8>& l, const Image<Gray8>& r) { line_stereo(l, r, p, *result); },
                          [result] { return result->disparity; }};
        }},
       {"opencv-bm",

@@ -26,7 +26,8 @@
 // a row slides along them, so their disparity is ill-determined.
 //
 // Thread safety: line_stereo and estimate_vertical_offset keep no state between
-// calls; any number of threads may run them at once.
+// calls; any number of threads may run them at once, each into a result of its own
+// where the overload that refills one is used.
 #pragma once
 
 #include <numbers>
@@ -160,6 +161,12 @@ VerticalOffset estimate_vertical_offset(ImageView<const Gray8> left, ImageView<c
 
 LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
                              const LineStereoParams& params = {});
+// The same into `result`, whose disparity and confidence images are refilled in place
+// when they have the pair's size: a robot matching frame after frame keeps one
+// result and allocates its maps once. On bad input (an exception) `result` is left
+// as it was.
+void line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right, const LineStereoParams& params,
+                 LineStereoResult& result);
 
 // Draws each match's left segment in its disparity's colour (draw.hpp's
 // disparity_color, blue at 0 to red at max_disparity): the overlays of `keystone

@@ -699,12 +699,11 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
 
 }  // namespace
 
-LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
-                             const LineStereoParams& params) {
+void line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right, const LineStereoParams& params,
+                 LineStereoResult& result) {
   params.validate();
   require(left.width() == right.width() && left.height() == right.height(),
           "line stereo: left and right images differ in size");
-  LineStereoResult result;
   Stopwatch total, stage;
   result.left = extract_lines(left, params.lines).segments;
   result.right = extract_lines(right, params.lines).segments;
@@ -738,11 +737,24 @@ LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8>
   });
   result.timing.matching = stage.lap_ms();
 
-  result.disparity = Image<GrayF>(left.width(), left.height(), std::numeric_limits<float>::infinity());
-  result.confidence = Image<GrayF>(left.width(), left.height(), 0.0f);
+  const auto blank = [&](Image<GrayF>& image, float value) {
+    if (image.width() == left.width() && image.height() == left.height()) {
+      std::fill(image.data(), image.data() + image.size(), value);
+    } else {
+      image = Image<GrayF>(left.width(), left.height(), value);
+    }
+  };
+  blank(result.disparity, std::numeric_limits<float>::infinity());
+  blank(result.confidence, 0.0f);
   paint(result.matches, left_lines, left, right, result.offset, params, result.disparity, result.confidence);
   result.timing.map = stage.lap_ms();
   result.timing.total = total.lap_ms();
+}
+
+LineStereoResult line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right,
+                             const LineStereoParams& params) {
+  LineStereoResult result;
+  line_stereo(left, right, params, result);
   return result;
 }
 

@@ -207,6 +207,38 @@ TEST(LineStereo, AFeaturelessPairGivesNoMatchesAndAnEmptyMap) {
   }
 }
 
+// A result kept from frame to frame: the same output as a fresh one, in the same
+// map storage; a pair of another size gets maps of its size, and bad input leaves
+// the result as it was.
+TEST(LineStereo, RefillsAResultInPlace) {
+  const Scene s = render(0), shaken = render(2);
+  LineStereoResult kept;
+  line_stereo(s.left, s.right, test_params(), kept);
+  const GrayF* storage = kept.disparity.data();
+  line_stereo(shaken.left, shaken.right, test_params(), kept);
+  const LineStereoResult fresh = line_stereo(shaken.left, shaken.right, test_params());
+  EXPECT_EQ(kept.disparity.data(), storage);
+  EXPECT_EQ(kept.matches.size(), fresh.matches.size());
+  EXPECT_EQ(kept.left.size(), fresh.left.size());
+  EXPECT_EQ(kept.offset.dy, fresh.offset.dy);
+  for (std::size_t i = 0; i < fresh.disparity.size(); ++i) {
+    ASSERT_EQ(std::isfinite(kept.disparity.data()[i]), std::isfinite(fresh.disparity.data()[i])) << i;
+    if (std::isfinite(fresh.disparity.data()[i])) {
+      ASSERT_EQ(kept.disparity.data()[i], fresh.disparity.data()[i]) << i;
+    }
+    ASSERT_EQ(kept.confidence.data()[i], fresh.confidence.data()[i]) << i;
+  }
+  const Image<Gray8> flat(64, 48, 100), shorter(64, 47, 100);
+  line_stereo(flat, flat, LineStereoParams{}, kept);
+  EXPECT_EQ(kept.disparity.width(), 64);
+  EXPECT_EQ(kept.confidence.height(), 48);
+  EXPECT_TRUE(kept.matches.empty());
+  const LineStereoResult before = kept;
+  EXPECT_THROW(line_stereo(flat, shorter, LineStereoParams{}, kept), InputError);
+  EXPECT_EQ(kept.disparity.height(), before.disparity.height());
+  EXPECT_EQ(kept.left.size(), before.left.size());
+}
+
 TEST(LineStereo, RefusesImagesOfDifferentSizesAndBadParameters) {
   const Image<Gray8> a(64, 48, 0), b(64, 47, 0);
   EXPECT_THROW(line_stereo(a, b), InputError);

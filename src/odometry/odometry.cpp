@@ -18,7 +18,7 @@ StereoOdometry::StereoOdometry(const StereoCalibration& calibration, const Odome
 
 OdometryFrame StereoOdometry::process(ImageView<const Gray8> left, ImageView<const Gray8> right) {
   Stopwatch total, stage;
-  stereo_ = line_stereo(left, right, params_.stereo);
+  line_stereo(left, right, params_.stereo, stereo_);
   const double stereo_ms = stage.lap_ms();
   const std::vector<TrackedSegment> tracks = tracker_.track(left, stereo_.left);
   const double tracking_ms = stage.lap_ms();
