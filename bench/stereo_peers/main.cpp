@@ -17,7 +17,7 @@
 // thread CPU time, single thread (cv::setNumThreads(1)), without file input, after one
 // untimed run; each method is set up once per scene (the peers' objects made, not
 // timed) and timed producing its own output (OpenCV's fixed-point map, converted to
-// floats untimed).
+// floats untimed), with freed memory kept by the process (see main()).
 //
 // --shake: the right image shifted down by 1, 2 and 3 px and rotated by 0.5 degrees
 // about its centre (cv::warpAffine, bilinear, borders replicated); the bad-2 and
@@ -39,6 +39,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -340,6 +342,12 @@ void shake(const Args& args, const std::vector<LoadedScene>& scenes) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Memory freed stays with the process (glibc: no trimming, nothing below 32 MB
+  // mapped apart), as in a robot's loop once its heap has grown to what a frame
+  // needs: otherwise one method's frees decide the next method's page faults, and
+  // the times of the same build moved by a fifth with the order of the methods.
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
   CLI::App app{"Keystone line stereo against OpenCV StereoBM and StereoSGBM"};
   Args args;
   app.add_option("--data", args.data, "data root (default: $KEYSTONE_DATA or ../shared/data)");
