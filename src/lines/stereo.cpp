@@ -195,6 +195,9 @@ class IntegralRows {
   IntegralRows(ImageView<const Gray8> image, int slots)
       : image_(image), slots_(std::min(slots, image.height() + 1)), table_(static_cast<std::size_t>(slots_) * stride()) {}
 
+  int width() const { return image_.width(); }  // of the image
+  int height() const { return image_.height(); }
+
   // Sum over the pixels of r, which must lie inside the image. Each read's last
   // table row may only move down from one read to the next, and its first may lie
   // at most slots - 1 rows above the lowest row read so far.
@@ -228,8 +231,6 @@ class Describer {
       : offset_(offset),
         width_(p.side_width),
         half_height_(p.side_half_height),
-        image_width_(image.width()),
-        image_height_(image.height()),
         sums_(image, ring_rows(image, offset, p)) {}
 
   // The crossings of the scanline of left row y by the usable segments in
@@ -244,10 +245,10 @@ class Describer {
       const RowLine& l = lines[static_cast<std::size_t>(i)];
       const double x = l.x_on(y, offset_), here = y - offset_.at(x);
       const int row = static_cast<int>(std::lround(here));
-      if (here < l.y_min || here > l.y_max || row - half_height_ < 0 || row + half_height_ >= image_height_) continue;
+      if (here < l.y_min || here > l.y_max || row - half_height_ < 0 || row + half_height_ >= sums_.height()) continue;
       const int west_end = static_cast<int>(std::floor(x - l.side_offset));  // last column of the west box
       const int east_start = static_cast<int>(std::ceil(x + l.side_offset));
-      if (west_end - width_ + 1 < 0 || east_start + width_ > image_width_) continue;
+      if (west_end - width_ + 1 < 0 || east_start + width_ > sums_.width()) continue;
       const Rect west{west_end - width_ + 1, row - half_height_, width_, rows};
       const Rect east{east_start, row - half_height_, width_, rows};
       out.push_back(
@@ -268,7 +269,7 @@ class Describer {
   }
 
   VerticalOffset offset_;
-  int width_, half_height_, image_width_, image_height_;
+  int width_, half_height_;
   IntegralRows sums_;
 };
 
@@ -739,7 +740,7 @@ void line_stereo(ImageView<const Gray8> left, ImageView<const Gray8> right, cons
 
   const auto blank = [&](Image<GrayF>& image, float value) {
     if (image.width() == left.width() && image.height() == left.height()) {
-      std::fill(image.data(), image.data() + image.size(), value);
+      image.fill(value);
     } else {
       image = Image<GrayF>(left.width(), left.height(), value);
     }
