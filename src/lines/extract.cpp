@@ -15,6 +15,7 @@
 #include "keystone/lines.hpp"
 #include "keystone/timing.hpp"
 #include "core/row_loop.hpp"
+#include "core/row_ring.hpp"
 
 namespace keystone {
 
@@ -38,27 +39,6 @@ namespace {
 // stencils need in rings of rows that stay in cache, instead of full-size tables
 // (save the integral image, when the caller keeps it).
 constexpr int kBand = 16;
-
-// Row y lives in slot y % slots.
-template <typename T>
-class RowRing {
- public:
-  RowRing(int slots, int width)
-      : slots_(slots),
-        width_(width),
-        owned_(static_cast<std::size_t>(slots) * static_cast<std::size_t>(width)),
-        data_(owned_.data()) {}
-  // A ring with a slot for every row of `table`, which holds them and outlives it.
-  explicit RowRing(Image<T>& table) : slots_(table.height()), width_(table.width()), data_(table.data()) {}
-  RowRing(const RowRing&) = delete;  // data_ may point into owned_
-  RowRing& operator=(const RowRing&) = delete;
-  T* row(int y) { return data_ + static_cast<std::size_t>(y % slots_) * static_cast<std::size_t>(width_); }
-
- private:
-  int slots_, width_;
-  std::vector<T> owned_;
-  T* data_;
-};
 
 struct GradientRow {
   float *gx, *gy, *magnitude;  // gray levels: mean of one box minus mean of the other

@@ -12,6 +12,7 @@
 #include "keystone/integral.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/timing.hpp"
+#include "core/row_ring.hpp"
 
 namespace keystone {
 
@@ -188,12 +189,12 @@ struct Crossing {
 // reach: the scanlines go down the image, so a ring of table rows serves them, in
 // cache, where a full table four times the view's size would have to be faulted into
 // memory every frame (page faults took a fifth of the stereo's time when it kept the
-// extraction's full tables). Table row y lives in slot y % slots.
+// extraction's full tables).
 class IntegralRows {
  public:
   // `slots`: how many consecutive table rows the reads may span, at most the table's.
   IntegralRows(ImageView<const Gray8> image, int slots)
-      : image_(image), slots_(std::min(slots, image.height() + 1)), table_(static_cast<std::size_t>(slots_) * stride()) {}
+      : image_(image), slots_(std::min(slots, image.height() + 1)), table_(slots_, image.width() + 1) {}
 
   int width() const { return image_.width(); }  // of the image
   int height() const { return image_.height(); }
@@ -204,23 +205,20 @@ class IntegralRows {
   std::uint32_t box(Rect r) {
     const int y1 = r.y + r.height;
     for (; computed_ <= y1; ++computed_) {
-      integral_sum_row(image_.row(computed_ - 1), row(computed_ - 1), row(computed_), image_.width());
+      integral_sum_row(image_.row(computed_ - 1), table_.row(computed_ - 1), table_.row(computed_), image_.width());
     }
     assert(r.y > computed_ - 1 - slots_);
-    const std::uint32_t* top = row(r.y);
-    const std::uint32_t* bottom = row(y1);
+    const std::uint32_t* top = table_.row(r.y);
+    const std::uint32_t* bottom = table_.row(y1);
     const int x1 = r.x + r.width;
     return bottom[x1] - bottom[r.x] - top[x1] + top[r.x];
   }
 
  private:
-  std::size_t stride() const { return static_cast<std::size_t>(image_.width()) + 1; }
-  std::uint32_t* row(int y) { return table_.data() + static_cast<std::size_t>(y % slots_) * stride(); }
-
   ImageView<const Gray8> image_;
   int slots_;
-  std::vector<std::uint32_t> table_;  // row 0 zeros
-  int computed_ = 1;                  // table rows 0 .. computed_ - 1 are summed
+  RowRing<std::uint32_t> table_;  // row 0 zeros
+  int computed_ = 1;              // table rows 0 .. computed_ - 1 are summed
 };
 
 class Describer {
