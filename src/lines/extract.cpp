@@ -6,7 +6,6 @@
 #include <cstring>
 #include <limits>
 #include <memory>
-#include <numeric>
 #include <span>
 #include <tuple>
 #include <vector>
@@ -577,26 +576,32 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
   };
   // By direction, once: merging keeps the longer line's direction, and erasing keeps
   // the order. Ties go by end point, so that no sort's own order decides the merges.
-  // The segments are large: their indices are sorted.
-  std::vector<std::uint32_t> order(segments.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t i, std::uint32_t j) {
-    const LineSegment& a = segments[i];
-    const LineSegment& b = segments[j];
-    return std::tie(a.angle, a.p1.x, a.p1.y, a.p2.x, a.p2.y) < std::tie(b.angle, b.p1.x, b.p1.y, b.p2.x, b.p2.y);
+  // The segments are large: their directions are sorted with their indices, and the
+  // end points looked up only where directions tie.
+  struct Key {
+    double angle;
+    std::uint32_t index;
+  };
+  std::vector<Key> order(segments.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = {segments[i].angle, i};
+  std::sort(order.begin(), order.end(), [&](const Key& i, const Key& j) {
+    if (i.angle != j.angle) return i.angle < j.angle;
+    const LineSegment& a = segments[i.index];
+    const LineSegment& b = segments[j.index];
+    return std::tie(a.p1.x, a.p1.y, a.p2.x, a.p2.y) < std::tie(b.p1.x, b.p1.y, b.p2.x, b.p2.y);
   });
   std::vector<Oriented> lines;
   lines.reserve(segments.size());
-  for (const std::uint32_t i : order) {
-    const LineSegment& s = segments[i];
+  for (const Key k : order) {
+    const LineSegment& s = segments[k.index];
     const double ux = std::cos(s.angle), uy = std::sin(s.angle);
     lines.push_back({s, ux, uy, -s.p1.x * uy + s.p1.y * ux, true, true, false});
   }
   // Lines within merge_angle of each other are many where edges run along the image
   // axes, and most lie far apart: the end point p of b within merge_distance of a's
   // line needs |offset_a - offset_b| <= merge_distance + turn |p|, a cheap test first.
+  const auto norm = [](Point2 p) { return std::abs(p.x) + std::abs(p.y); };  // >= |p|
   const auto may_touch = [&](const Oriented& a, const Oriented& b, double turn) {
-    const auto norm = [](Point2 p) { return std::abs(p.x) + std::abs(p.y); };  // >= |p|
     const double slack = params.merge_distance + turn * std::max(norm(a.s.p1), norm(b.s.p1)) + 1e-6;
     return std::abs(a.offset - b.offset) <= slack;
   };
@@ -618,22 +623,33 @@ std::vector<LineSegment> clean_up(std::vector<LineSegment> segments, const LineP
     a.s.length = t1 - t0;
     return true;
   };
+  // The scan reads the directions and offsets from arrays of their own, which stay
+  // in cache, and looks at a pair's lines only where their offsets lie within the
+  // largest slack may_touch() could allow: from the largest norm of any line's p1,
+  // which only absorb() moves.
+  double largest_norm = 0;
+  for (const Oriented& l : lines) largest_norm = std::max(largest_norm, norm(l.s.p1));
+  std::vector<double> angles, offsets;
   bool merged = true;
   while (merged) {
     merged = false;
     std::erase_if(lines, [](const Oriented& l) { return !l.alive; });
     const std::size_t n = lines.size();
+    angles.resize(n), offsets.resize(n);
+    for (std::size_t i = 0; i < n; ++i) angles[i] = lines[i].s.angle, offsets[i] = lines[i].offset;
     for (std::size_t i = 0; i < n; ++i) {
       // The following segments, wrapping past +pi, while their direction is close.
       for (std::size_t step = 1; step < n; ++step) {
         const std::size_t j = i + step < n ? i + step : i + step - n;
-        const double turn = lines[j].s.angle - lines[i].s.angle + (j < i ? 2 * std::numbers::pi : 0.0);
+        const double turn = angles[j] - angles[i] + (j < i ? 2 * std::numbers::pi : 0.0);
         if (turn > params.merge_angle) break;
+        if (std::abs(offsets[i] - offsets[j]) > params.merge_distance + turn * largest_norm + 1e-6) continue;
         const bool changed = lines[i].grew_before || lines[j].grew_before || lines[i].grew_now || lines[j].grew_now;
         if (!changed || !may_touch(lines[i], lines[j], turn)) continue;
         Oriented& a = lines[i].s.length >= lines[j].s.length ? lines[i] : lines[j];
         Oriented& b = &a == &lines[i] ? lines[j] : lines[i];
         if (!a.alive || !b.alive || !absorb(a, b)) continue;
+        largest_norm = std::max(largest_norm, norm(a.s.p1));
         a.grew_now = true;
         b.alive = false;
         merged = true;
