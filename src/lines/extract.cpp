@@ -522,13 +522,14 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         std::uint8_t& cell = centre[kDy[k] * w + kDx[k]];
         const std::int32_t index = map.number(x, y, cell);
         const RidgeDirection e = directions[static_cast<std::size_t>(index)];
-        // Whether a neighbour joins is as unpredictable as texture: it is written
-        // after the region either way and kept by growing it, without a branch. The
-        // slot exists: a free neighbour is a thinned pixel not in the region.
-        const bool joins = !(e.ux * sum.x + e.uy * sum.y < limit);
-        work[region_size] = {x, y, index};
-        region_size += static_cast<std::size_t>(joins);
-        cell = static_cast<std::uint8_t>(cell & -static_cast<unsigned>(!joins));
+        // Most neighbours tried join (nine in ten on the Middlebury views, once
+        // thinning has dropped the pixels that agree with none), so a branch is
+        // predicted well: the next pixel is taken from the queue without waiting for
+        // this test's arithmetic, where a join written without a branch made the
+        // queue's end, and so the next pixel, depend on it (8 % of the stage).
+        if (e.ux * sum.x + e.uy * sum.y < limit) continue;
+        work[region_size++] = {x, y, index};
+        cell = 0;
       }
     }
     return std::span<const Pixel>(work, region_size);
