@@ -1,7 +1,8 @@
 // What the peer programs (bench/line_peers, bench/stereo_peers) share: the calling
 // thread's CPU time, so that other work on a shared machine does not count (valid
 // because the peers run with cv::setNumThreads(1) and Keystone on the calling
-// thread), median times, and command-line errors handled as the keystone command does.
+// thread), median times of methods that take turns, and command-line errors handled
+// as the keystone command does.
 #pragma once
 
 #include <time.h>
@@ -9,6 +10,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdio>
+#include <functional>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -23,16 +25,25 @@ inline double thread_cpu_ms() {
   return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
-// Runs `run` `repeat` times (at least once) and returns the median thread CPU time, ms.
-template <typename Run>
-double median_cpu_ms(int repeat, Run&& run) {
-  std::vector<double> times;
-  for (int k = 0; k < std::max(repeat, 1); ++k) {
-    const double start = thread_cpu_ms();
-    run();
-    times.push_back(thread_cpu_ms() - start);
+// Times every one of `runs` in `repeat` rounds (at least one) and returns each one's
+// median thread CPU time, ms. In each round each runs twice in a row, and the second
+// run is timed: so each is timed in its steady state, as when it runs frame after
+// frame (its buffers allocated, its data in cache, not another's), and, taking turns
+// round by round, they meet the same spells of load on a shared machine, which
+// would otherwise slow only the one that happened to be running.
+inline std::vector<double> interleaved_median_cpu_ms(int repeat, const std::vector<std::function<void()>>& runs) {
+  std::vector<std::vector<double>> times(runs.size());
+  for (int round = 0; round < std::max(repeat, 1); ++round) {
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      runs[k]();
+      const double start = thread_cpu_ms();
+      runs[k]();
+      times[k].push_back(thread_cpu_ms() - start);
+    }
   }
-  return keystone::median(std::move(times));
+  std::vector<double> medians;
+  for (std::vector<double>& t : times) medians.push_back(keystone::median(std::move(t)));
+  return medians;
 }
 
 // Parses the command line: --help as CLI11 prints it (exit 0), any other error one

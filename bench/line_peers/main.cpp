@@ -20,8 +20,10 @@
 // the benchmark's size (the gray view, cv::resize: INTER_AREA where it shrinks, as
 // the benchmark's image does, INTER_LINEAR where it grows, since INTER_AREA would
 // enlarge it by repeating pixels into stairs; most views of v2 and 2005-2006 grow):
-// thread CPU time, median of RUNS runs, then each peer's time over Keystone's per
-// scene and the median of those ratios over the scenes. Exit codes: 0 done, 2 bad
+// thread CPU time, median of RUNS rounds in which each detector runs twice in a row
+// and its second run is timed, the three taking turns round by round, each producing
+// its own output (LSD's and FLD's converted untimed); then each peer's time over
+// Keystone's per scene and the median of those ratios over the scenes. Exit codes: 0 done, 2 bad
 // input (missing data root, no scenes, unreadable file, bad option; one line on
 // stderr), 1 internal error.
 //
@@ -36,6 +38,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -90,20 +93,27 @@ class Detectors {
   Detectors()
       : lsd_(cv::createLineSegmentDetector(cv::LSD_REFINE_STD)), fld_(cv::ximgproc::createFastLineDetector()) {}
 
-  std::vector<LineSegment> run(int detector, const Image<Gray8>& gray) {
-    if (detector == 0) return keystone::extract_lines(gray).segments;
-    std::vector<cv::Vec4f> lines;
-    if (detector == 1) {
-      lsd_->detect(as_mat(gray), lines);
+  // The detector's own output (the part timed), kept until the next detect().
+  void detect(int detector, const Image<Gray8>& gray) {
+    if (detector == 0) {
+      segments_ = keystone::extract_lines(gray).segments;
+    } else if (detector == 1) {
+      lsd_->detect(as_mat(gray), lines_);
     } else {
-      fld_->detect(as_mat(gray), lines);
+      fld_->detect(as_mat(gray), lines_);
     }
-    return from_cv(lines);
+  }
+
+  std::vector<LineSegment> run(int detector, const Image<Gray8>& gray) {
+    detect(detector, gray);
+    return detector == 0 ? segments_ : from_cv(lines_);
   }
 
  private:
   cv::Ptr<cv::LineSegmentDetector> lsd_;
   cv::Ptr<cv::ximgproc::FastLineDetector> fld_;
+  std::vector<LineSegment> segments_;
+  std::vector<cv::Vec4f> lines_;
 };
 
 // The left view resized to the benchmark's 640x480 (see the header comment).
@@ -176,11 +186,15 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
     }
     if (speed_runs > 0) {
       const Image<Gray8> resized = at_benchmark_size(left);
+      std::vector<std::function<void()>> runs;
+      for (int d = 0; d < kDetectorCount; ++d) {
+        runs.emplace_back([&detectors, &resized, d] { detectors.detect(d, resized); });
+      }
+      const std::vector<double> medians = keystone::bench::interleaved_median_cpu_ms(speed_runs, runs);
       std::array<double, kDetectorCount>& ms = times.emplace_back();
       for (int d = 0; d < kDetectorCount; ++d) {
-        double& t = ms[static_cast<std::size_t>(d)];
-        t = keystone::bench::median_cpu_ms(speed_runs, [&] { detectors.run(d, resized); });
-        row["ms_640x480"][kDetectors[d]] = t;
+        ms[static_cast<std::size_t>(d)] = medians[static_cast<std::size_t>(d)];
+        row["ms_640x480"][kDetectors[d]] = medians[static_cast<std::size_t>(d)];
       }
     }
     std::printf("\n");
@@ -206,7 +220,7 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
 
   nlohmann::json speed = nlohmann::json::object();
   if (speed_runs > 0) {
-    std::printf("\nspeed at 640x480: thread CPU ms, median of %d runs; ratios: peer time / Keystone time\n",
+    std::printf("\nspeed at 640x480: thread CPU ms, median of %d rounds in turn; ratios: peer time / Keystone time\n",
                 speed_runs);
     std::printf("%-28s %9s %9s %9s %9s %9s\n", "scene", "keystone", "lsd", "fld", "lsd/ks", "fld/ks");
     std::vector<double> lsd_ratios, fld_ratios;
@@ -262,7 +276,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-angle", max_angle_deg, "degrees, modulo 180")->capture_default_str();
   app.add_option("--min-length", min_length, "evaluate only left segments at least this long, px")
       ->capture_default_str();
-  app.add_option("--speed", speed_runs, "also time the three at 640x480, median of this many runs (0: no timing)")
+  app.add_option("--speed", speed_runs, "also time the three at 640x480, median of this many rounds (0: no timing)")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
   if (const int code = keystone::bench::parse_command_line(app, argc, argv, "keystone_line_peers"); code >= 0) {

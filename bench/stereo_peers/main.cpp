@@ -13,11 +13,13 @@
 // scene's evaluated mask (non-occluded pixels with known ground truth): density,
 // bad-1/2/4 and MAE over the estimated pixels, pooled over all scenes' pixels. KITTI
 // raw has no disparity ground truth here: only coverage (share of all pixels with a
-// disparity) and time are reported for it. Times are the median of --repeat runs in
-// thread CPU time, single thread (cv::setNumThreads(1)), without file input, after one
-// untimed run; each method is set up once per scene (the peers' objects made, not
-// timed) and timed producing its own output (OpenCV's fixed-point map, converted to
-// floats untimed), with freed memory kept by the process (see main()).
+// disparity) and time are reported for it. Times are the median of --repeat rounds in
+// thread CPU time, single thread (cv::setNumThreads(1)), without file input: in each
+// round each method runs twice in a row and its second run is timed, the methods
+// taking turns round by round. Each method is set up once per scene (the peers'
+// objects made, not timed) and timed producing its own output (OpenCV's fixed-point
+// map, converted to floats untimed), with freed memory kept by the process (see
+// main()).
 //
 // --shake: the right image shifted down by 1, 2 and 3 px and rotated by 0.5 degrees
 // about its centre (cv::warpAffine, bilinear, borders replicated); the bad-2 and
@@ -149,15 +151,20 @@ struct Timed {
   double ms = 0;  // median thread CPU time
 };
 
-// One untimed run first, so that every method is timed in its steady state (the
-// peers' first compute() allocates their buffers), then the median of `repeat`.
-Timed run_timed(const Method& method, const Image<Gray8>& l, const Image<Gray8>& r, double range, int repeat) {
-  const Prepared prepared = method(range);
-  prepared.run(l, r);
-  Timed t;
-  t.ms = keystone::bench::median_cpu_ms(repeat, [&] { prepared.run(l, r); });
-  t.disparity = prepared.disparity();
-  return t;
+// Every method set up for the pair's range and timed on it, the methods taking
+// turns (keystone::bench::interleaved_median_cpu_ms: in each of `repeat` rounds each
+// runs twice and the second run is timed, so that all are timed in their steady
+// state, the peers' first compute() allocating their buffers).
+std::vector<Timed> run_timed(const std::vector<NamedMethod>& all, const Image<Gray8>& l, const Image<Gray8>& r,
+                             double range, int repeat) {
+  std::vector<Prepared> prepared;
+  std::vector<std::function<void()>> runs;
+  for (const NamedMethod& m : all) prepared.push_back(m.prepare(range));
+  for (const Prepared& p : prepared) runs.emplace_back([&p, &l, &r] { p.run(l, r); });
+  const std::vector<double> ms = keystone::bench::interleaved_median_cpu_ms(repeat, runs);
+  std::vector<Timed> out;
+  for (std::size_t k = 0; k < all.size(); ++k) out.push_back({prepared[k].disparity(), ms[k]});
+  return out;
 }
 
 double largest_range(const Image<GrayF>& truth) {
@@ -223,8 +230,9 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
   for (const LoadedScene& s : scenes) {
     nlohmann::json row = {{"scene", s.name}, {"max_disparity", s.range}};
     std::vector<double> ms(all.size());
+    const std::vector<Timed> timed = run_timed(all, s.left, s.right, s.range, args.repeat);
     for (std::size_t k = 0; k < all.size(); ++k) {
-      const Timed t = run_timed(all[k].prepare, s.left, s.right, s.range, args.repeat);
+      const Timed& t = timed[k];
       const DisparityMetrics m = evaluate_disparity(t.disparity, s.truth, s.evaluated);
       pools[k].add(m);
       ms[k] = t.ms;
@@ -241,11 +249,12 @@ void compare(const Args& args, const std::vector<LoadedScene>& scenes, const std
     const fs::path right = frame.parent_path().parent_path().parent_path() / "image_01" / "data" / frame.filename();
     const Image<Gray8> l = read_gray8(frame), r = read_gray8(right);
     nlohmann::json row = {{"frame", frame.filename().string()}, {"max_disparity", kKittiRange}};
-    for (const NamedMethod& m : all) {
-      const Timed t = run_timed(m.prepare, l, r, kKittiRange, args.repeat);
-      row[m.name] = {{"coverage", coverage(t.disparity)}, {"ms", t.ms}};
-      std::printf("%-34s %-15s coverage %5.1f%% %8.2f ms\n", ("kitti/" + frame.filename().string()).c_str(), m.name,
-                  100 * coverage(t.disparity), t.ms);
+    const std::vector<Timed> timed = run_timed(all, l, r, kKittiRange, args.repeat);
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const Timed& t = timed[k];
+      row[all[k].name] = {{"coverage", coverage(t.disparity)}, {"ms", t.ms}};
+      std::printf("%-34s %-15s coverage %5.1f%% %8.2f ms\n", ("kitti/" + frame.filename().string()).c_str(),
+                  all[k].name, 100 * coverage(t.disparity), t.ms);
     }
     report["kitti"].push_back(row);
   }
@@ -353,7 +362,7 @@ int main(int argc, char** argv) {
   app.add_option("--data", args.data, "data root (default: $KEYSTONE_DATA or ../shared/data)");
   app.add_option("--layouts", args.layouts, "Middlebury layouts")->delimiter(',')->capture_default_str();
   app.add_option("--kitti-step", args.kitti_step, "every n-th KITTI raw frame (0: none)")->capture_default_str();
-  app.add_option("--repeat", args.repeat, "runs per method and scene; the median time is kept")
+  app.add_option("--repeat", args.repeat, "rounds per scene, each a run and a timed run of every method; median kept")
       ->check(CLI::Range(1, 99))
       ->capture_default_str();
   app.add_option("--json", args.json, "write the table as JSON here");
