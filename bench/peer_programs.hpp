@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <functional>
@@ -15,6 +16,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "keystone/image.hpp"
 #include "keystone/statistics.hpp"
 
 namespace keystone::bench {
@@ -23,6 +25,16 @@ inline double thread_cpu_ms() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
+// The disparity range a scene is searched over: its largest ground-truth disparity
+// (+inf unknown), rounded up to a multiple of 16, StereoBM's step; at least 16.
+inline double scene_disparity_range(const Image<GrayF>& truth) {
+  float largest = 1;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (std::isfinite(truth.data()[i])) largest = std::max(largest, truth.data()[i]);
+  }
+  return 16 * std::ceil(largest / 16);
 }
 
 // Times every one of `runs` in `repeat` rounds (at least one) and returns each one's

@@ -167,14 +167,6 @@ std::vector<Timed> run_timed(const std::vector<NamedMethod>& all, const Image<Gr
   return out;
 }
 
-double largest_range(const Image<GrayF>& truth) {
-  float largest = 1;
-  for (std::size_t i = 0; i < truth.size(); ++i) {
-    if (std::isfinite(truth.data()[i])) largest = std::max(largest, truth.data()[i]);
-  }
-  return 16 * std::ceil(largest / 16);
-}
-
 double coverage(const Image<GrayF>& d) {
   std::size_t known = 0;
   for (std::size_t i = 0; i < d.size(); ++i) known += std::isfinite(d.data()[i]) ? 1 : 0;
@@ -379,7 +371,7 @@ int main(int argc, char** argv) {
     std::vector<LoadedScene> scenes;
     for (const SceneRef& ref : find_middlebury_scenes(root / "middlebury", args.layouts)) {
       StereoScene s = load_scene(ref);
-      const double range = largest_range(s.disparity);
+      const double range = keystone::bench::scene_disparity_range(s.disparity);
       scenes.push_back({ref.name, to_gray(s.left), to_gray(s.right), std::move(s.disparity), std::move(s.evaluated),
                         range});
     }
