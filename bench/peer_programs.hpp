@@ -1,5 +1,6 @@
-// What the peer programs (bench/line_peers, bench/stereo_peers) share: the calling
-// thread's CPU time, so that other work on a shared machine does not count (valid
+// What the peer programs (bench/line_peers, bench/stereo_peers, bench/ab) share:
+// OpenCV views of Keystone's images, the views resized to the line benchmarks'
+// 640x480, scenes' disparity ranges, the calling thread's CPU time, so that other work on a shared machine does not count (valid
 // because the peers run with cv::setNumThreads(1) and Keystone on the calling
 // thread), median times of methods that take turns, and command-line errors handled
 // as the keystone command does.
@@ -15,11 +16,30 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "keystone/image.hpp"
 #include "keystone/statistics.hpp"
 
 namespace keystone::bench {
+
+// A view of the same pixels, no copy.
+inline cv::Mat as_mat(const Image<Gray8>& gray) {
+  return cv::Mat(gray.height(), gray.width(), CV_8UC1, const_cast<Gray8*>(gray.data()),
+                 static_cast<std::size_t>(gray.width()));
+}
+
+// A view resized to the line benchmarks' 640x480, as the benchmark's image is:
+// INTER_AREA where it shrinks, INTER_LINEAR where it grows, since INTER_AREA would
+// enlarge it by repeating pixels into stairs (most views of v2 and 2005-2006 grow).
+inline Image<Gray8> at_benchmark_size(const Image<Gray8>& gray) {
+  Image<Gray8> out(640, 480, 0);
+  cv::Mat resized(out.height(), out.width(), CV_8UC1, out.data(), static_cast<std::size_t>(out.width()));
+  const bool shrinks = gray.width() >= out.width() && gray.height() >= out.height();
+  cv::resize(as_mat(gray), resized, resized.size(), 0, 0, shrinks ? cv::INTER_AREA : cv::INTER_LINEAR);
+  return out;
+}
 
 inline double thread_cpu_ms() {
   timespec t{};

@@ -17,13 +17,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <vector>
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "keystone/dataset.hpp"
 #include "keystone/line_stereo.hpp"
@@ -66,20 +62,11 @@ std::uint64_t hash_maps(const LineStereoResult& r) {
   return h;
 }
 
-Image<Gray8> at_640x480(const Image<Gray8>& gray) {
-  Image<Gray8> out(640, 480, 0);
-  const cv::Mat in(gray.height(), gray.width(), CV_8UC1, const_cast<Gray8*>(gray.data()),
-                   static_cast<std::size_t>(gray.width()));
-  cv::Mat resized(out.height(), out.width(), CV_8UC1, out.data(), static_cast<std::size_t>(out.width()));
-  cv::resize(in, resized, resized.size(), 0, 0, gray.width() > 640 ? cv::INTER_AREA : cv::INTER_LINEAR);
-  return out;
-}
-
 void compare_extraction(const fs::path& root, int runs) {
   double a = 0, b = 0, a_segmentation = 0, b_segmentation = 0;
   bool same = true;
   for (const SceneRef& ref : find_middlebury_scenes(root / "middlebury", {"v2", "2005-2006-third", "2014-quarter"})) {
-    const Image<Gray8> view = at_640x480(to_gray(load_scene(ref).left));
+    const Image<Gray8> view = keystone::bench::at_benchmark_size(to_gray(load_scene(ref).left));
     LineTiming best_a{1e9, 1e9, 1e9, 1e9, 1e9, 1e9}, best_b = best_a;
     for (int i = 0; i < runs; ++i) {
       const LineExtraction ea = extract_lines(view), eb = extract_lines_b(view, LineParams{});

@@ -62,17 +62,13 @@ namespace fs = std::filesystem;
 using keystone::Gray8;
 using keystone::Image;
 using keystone::LineSegment;
+using keystone::bench::as_mat;
+using keystone::bench::at_benchmark_size;
 
 namespace {
 
 constexpr const char* kDetectors[] = {"keystone", "lsd", "fld"};
 constexpr int kDetectorCount = 3;
-
-// A view of the same pixels, no copy.
-cv::Mat as_mat(const Image<Gray8>& gray) {
-  return cv::Mat(gray.height(), gray.width(), CV_8UC1, const_cast<Gray8*>(gray.data()),
-                 static_cast<std::size_t>(gray.width()));
-}
 
 std::vector<LineSegment> from_cv(const std::vector<cv::Vec4f>& lines) {
   std::vector<LineSegment> out;
@@ -115,15 +111,6 @@ class Detectors {
   std::vector<LineSegment> segments_;
   std::vector<cv::Vec4f> lines_;
 };
-
-// The left view resized to the benchmark's 640x480 (see the header comment).
-Image<Gray8> at_benchmark_size(const Image<Gray8>& gray) {
-  Image<Gray8> out(640, 480, 0);
-  cv::Mat resized(out.height(), out.width(), CV_8UC1, out.data(), static_cast<std::size_t>(out.width()));
-  const bool shrinks = gray.width() >= out.width() && gray.height() >= out.height();
-  cv::resize(as_mat(gray), resized, resized.size(), 0, 0, shrinks ? cv::INTER_AREA : cv::INTER_LINEAR);
-  return out;
-}
 
 struct Cell {
   int left_segments = 0, right_segments = 0;

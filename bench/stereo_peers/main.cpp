@@ -62,16 +62,12 @@
 
 namespace fs = std::filesystem;
 using namespace keystone;
+using keystone::bench::as_mat;
 
 namespace {
 
 constexpr float kUnknown = std::numeric_limits<float>::infinity();
 constexpr double kKittiRange = 128;
-
-cv::Mat as_mat(const Image<Gray8>& gray) {
-  return cv::Mat(gray.height(), gray.width(), CV_8UC1, const_cast<Gray8*>(gray.data()),
-                 static_cast<std::size_t>(gray.width()));
-}
 
 Image<Gray8> from_mat(const cv::Mat& m) {
   Image<Gray8> out(m.cols, m.rows);
