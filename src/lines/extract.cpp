@@ -526,7 +526,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         // thinning has dropped the pixels that agree with none), so a branch is
         // predicted well: the next pixel is taken from the queue without waiting for
         // this test's arithmetic, where a join written without a branch made the
-        // queue's end, and so the next pixel, depend on it (8 % of the stage).
+        // queue's end, and so the next pixel, depend on it (6 to 9 % of the stage).
         if (e.ux * sum.x + e.uy * sum.y < limit) continue;
         work[region_size++] = {x, y, index};
         cell = 0;
