@@ -83,8 +83,22 @@ void compare_extraction(const fs::path& root, int runs) {
               b / a, b_segmentation / a_segmentation, same ? "same segments" : "segments differ");
 }
 
+// Each stage's best of the runs, and the best total, summed over the pairs.
+struct StereoTimes {
+  double lines = 0, matching = 0, map = 0, total = 0;
+  void add_best(const std::vector<LineStereoTiming>& runs) {
+    const auto best = [&](double LineStereoTiming::*stage) {
+      double b = 1e9;
+      for (const LineStereoTiming& t : runs) b = std::min(b, t.*stage);
+      return b;
+    };
+    lines += best(&LineStereoTiming::lines), matching += best(&LineStereoTiming::matching);
+    map += best(&LineStereoTiming::map), total += best(&LineStereoTiming::total);
+  }
+};
+
 void compare_stereo(const fs::path& root, int runs) {
-  double a = 0, b = 0;
+  StereoTimes a, b;
   bool same = true;
   LineStereoResult ra, rb;
   for (const SceneRef& ref : find_middlebury_scenes(root / "middlebury")) {
@@ -92,16 +106,17 @@ void compare_stereo(const fs::path& root, int runs) {
     const Image<Gray8> left = to_gray(scene.left), right = to_gray(scene.right);
     LineStereoParams params;
     params.max_disparity = keystone::bench::scene_disparity_range(scene.disparity);
-    double best_a = 1e9, best_b = 1e9;
+    std::vector<LineStereoTiming> runs_a, runs_b;
     for (int i = 0; i < runs; ++i) {
       line_stereo(left, right, params, ra);
       line_stereo_b(left, right, params, rb);
-      best_a = std::min(best_a, ra.timing.total), best_b = std::min(best_b, rb.timing.total);
+      runs_a.push_back(ra.timing), runs_b.push_back(rb.timing);
       same = same && hash_maps(ra) == hash_maps(rb);
     }
-    a += best_a, b += best_b;
+    a.add_best(runs_a), b.add_best(runs_b);
   }
-  std::printf("line stereo, 32 pairs: A %.2f ms, B %.2f ms, B/A %.3f, %s\n", a, b, b / a,
+  std::printf("line stereo, 32 pairs: A %.2f ms, B %.2f ms, B/A %.3f (lines %.3f, matching %.3f, map %.3f), %s\n",
+              a.total, b.total, b.total / a.total, b.lines / a.lines, b.matching / a.matching, b.map / a.map,
               same ? "same maps" : "maps differ");
 }
 

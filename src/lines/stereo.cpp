@@ -12,6 +12,7 @@
 #include "keystone/integral.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/timing.hpp"
+#include "core/row_loop.hpp"
 #include "core/row_ring.hpp"
 
 namespace keystone {
@@ -603,52 +604,61 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
   m.bias = (sl - m.gain * sr) / n;
 }
 
-// Where the left pixels x0, x0 + 1, ... of a row look alike in the right view at
-// disparity d: the range of right levels each one's Birchfield-Tomasi dissimilarity
-// measures against, spanned at xr = x - d and halfway from xr to the samples at
-// xr - 1/2 and xr + 1/2, mapped onto the left view's levels. The right columns are
-// interpolated once per row; a pixel's range is worked out only when it is asked
-// for, as a line's own pixels and those a more confident match painted never are.
-class RightRanges {
- public:
-  // Pixels x0 .. x0 + count - 1 of left row y.
-  void fill(ImageView<const Gray8> right, int x0, int count, int y, double d, const VerticalOffset& offset) {
-    x0_ = x0, width_ = right.width(), first_ = x0 - d;
-    const double yr = y - offset.at(first_ + 0.5 * (count - 1));
-    inside_ = yr >= 0 && yr + 1 < right.height();
-    if (!inside_) return;
-    // Every sample lies fx past a column, the first's past c0.
-    const int c0 = static_cast<int>(std::floor(first_ - 0.5));
-    fx_ = static_cast<float>(first_ - 0.5 - c0);
-    interpolated_columns(right, c0, count + 2, yr, columns_);
-  }
-
-  // Whether pixel x, of level l, is within max_difference of its range mapped by the
-  // match's left = gain right + bias. Outside the right view every level is alike.
-  bool alike(int x, double l, double gain, double bias, double max_difference) const {
-    const int k = x - x0_;
-    const double xr = first_ + k;
-    if (!inside_ || xr - 0.5 < 0 || xr + 1.5 >= width_) return true;
-    const float* v = columns_.data() + k;
-    const float fx = fx_;
-    const float west_sample = v[0] + fx * (v[1] - v[0]), east_sample = v[1] + fx * (v[2] - v[1]);
-    // xr lies half a pixel east of xr - 1/2: in the first column pair or the second.
-    const float centre = fx < 0.5f ? v[0] + (fx + 0.5f) * (v[1] - v[0]) : v[1] + (fx - 0.5f) * (v[2] - v[1]);
-    const float west = 0.5f * (centre + west_sample), east = 0.5f * (centre + east_sample);
-    const float low = std::min({centre, west, east}), high = std::max({centre, west, east});
-    // The map is a line: the range's ends map to the mapped range's ends.
-    const double mapped_low = gain * (gain >= 0 ? low : high) + bias;
-    const double mapped_high = gain * (gain >= 0 ? high : low) + bias;
-    return std::max({0.0, l - mapped_high, mapped_low - l}) <= max_difference;
-  }
-
- private:
-  std::vector<float> columns_;
-  int x0_ = 0, width_ = 0;
-  double first_ = 0;
-  bool inside_ = false;
-  float fx_ = 0;
+// One row of a match's painting. A left pixel takes the match's disparity and
+// confidence where it holds a lower confidence and it is one of the line's own
+// pixels or looks alike in the right view at the match's disparity: its level is
+// within max_difference of the range of right levels its Birchfield-Tomasi
+// dissimilarity measures against (spanned at xr = x - d and halfway from xr to the
+// samples at xr - 1/2 and xr + 1/2), mapped by the match's left = gain right + bias.
+// Outside the right view every level is alike.
+struct RowPaint {
+  const Gray8* left;   // the left row
+  const float* right;  // right columns c0, c0 + 1, ... interpolated between rows (interpolated_columns)
+  float fx;            // the first pixel's west sample lies fx past column c0
+  int inside_from, inside_to;  // pixels [inside_from, inside_to) have all three samples inside the right view
+  int own_from, own_to;        // the line's own pixels, [own_from, own_to)
+  float disparity;
+  float confidence;   // the match's, as stored
+  float beaten;       // the smallest float not below the match's confidence: a pixel holding as much keeps its own
+  double gain, bias, max_difference;
 };
+
+// The row's pixels 0 .. count - 1, counted from its first column, at which
+// `disparity` and `confidence` point too. Without branches: whether a pixel looks
+// alike is as unpredictable as the scene, and the branches it took were a fifth of
+// the map's time.
+KEYSTONE_ROW_LOOP void paint_row(const RowPaint& r, int count, float* __restrict disparity,
+                                 float* __restrict confidence) {
+  const Gray8* __restrict left = r.left;
+  const float* __restrict v = r.right;
+  const float fx = r.fx;
+  // xr lies half a pixel east of its west sample: in the first column pair or the second.
+  const bool centre_in_first = fx < 0.5f;
+  const float centre_fx = centre_in_first ? fx + 0.5f : fx - 0.5f;
+  const int centre_column = centre_in_first ? 0 : 1;
+  // The map is a line: the range's ends map to the mapped range's ends.
+  const bool rising = r.gain >= 0;
+  const double gain = r.gain, bias = r.bias, max_difference = r.max_difference;
+  const int inside_from = r.inside_from, inside_to = r.inside_to, own_from = r.own_from, own_to = r.own_to;
+  const float beaten = r.beaten, painted_confidence = r.confidence, painted_disparity = r.disparity;
+  for (int k = 0; k < count; ++k) {
+    const float v0 = v[k], v1 = v[k + 1], v2 = v[k + 2];
+    const float west_sample = v0 + fx * (v1 - v0), east_sample = v1 + fx * (v2 - v1);
+    const float c0 = v[k + centre_column], c1 = v[k + centre_column + 1];
+    const float centre = c0 + centre_fx * (c1 - c0);
+    const float west = 0.5f * (centre + west_sample), east = 0.5f * (centre + east_sample);
+    const float low = std::min(std::min(centre, west), east), high = std::max(std::max(centre, west), east);
+    const double mapped_low = gain * (rising ? low : high) + bias;
+    const double mapped_high = gain * (rising ? high : low) + bias;
+    const double l = left[k];
+    const bool alike = (l - mapped_high <= max_difference) & (mapped_low - l <= max_difference);
+    const bool outside = (k < inside_from) | (k >= inside_to);
+    const bool own = (k >= own_from) & (k < own_to);
+    const bool paints = (confidence[k] < beaten) & (own | outside | alike);
+    confidence[k] = paints ? painted_confidence : confidence[k];
+    disparity[k] = paints ? painted_disparity : disparity[k];
+  }
+}
 
 // Disparity along each matched segment and paint_width pixels on each side that
 // lies on its surface. Beside an occluding edge the edge pixels belong to both
@@ -659,12 +669,17 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
            ImageView<const Gray8> right_image, const VerticalOffset& offset, const LineStereoParams& p,
            Image<GrayF>& disparity, Image<GrayF>& confidence) {
   const int w = disparity.width(), h = disparity.height();
-  RightRanges ranges;
+  std::vector<float> columns;
   for (const LineMatch& m : matches) {
     const RowLine& a = left[static_cast<std::size_t>(m.left)];
     const double span = m.left_bottom.y - m.left_top.y;
     const int y0 = std::max(0, static_cast<int>(std::ceil(m.left_top.y)));
     const int y1 = std::min(h - 1, static_cast<int>(std::floor(m.left_bottom.y)));
+    RowPaint r{};
+    r.confidence = static_cast<float>(m.confidence);
+    r.beaten = r.confidence < m.confidence ? std::nextafter(r.confidence, std::numeric_limits<float>::infinity())
+                                           : r.confidence;
+    r.gain = m.gain, r.bias = m.bias, r.max_difference = p.max_paint_difference;
     for (int y = y0; y <= y1; ++y) {
       const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
       const auto d = static_cast<float>(m.disparity_top + t * (m.disparity_bottom - m.disparity_top));
@@ -684,14 +699,27 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
       }
       const int first = std::max(0, x0), last = std::min(w - 1, x1);
       if (first > last) continue;
-      ranges.fill(right_image, first, last - first + 1, y, d, offset);
-      for (int x = first; x <= last; ++x) {
-        if (confidence(x, y) >= m.confidence) continue;
-        const bool own = x >= own_first && x <= own_last;
-        if (!own && !ranges.alike(x, left_image(x, y), m.gain, m.bias, p.max_paint_difference)) continue;
-        confidence(x, y) = static_cast<float>(m.confidence);
-        disparity(x, y) = d;
+      const int count = last - first + 1;
+      // Pixel k's right position xr = x_r + k, x_r exact in doubles (an integer minus a float).
+      const double x_r = first - static_cast<double>(d);
+      const double yr = y - offset.at(x_r + 0.5 * (count - 1));
+      // Samples at xr - 1/2, xr and xr + 1/2 need columns floor(xr - 1/2) to that + 2.
+      const int c0 = static_cast<int>(std::floor(x_r - 0.5));
+      r.fx = static_cast<float>(x_r - 0.5 - c0);
+      if (yr >= 0 && yr + 1 < right_image.height()) {
+        interpolated_columns(right_image, c0, count + 2, yr, columns);
+        // Inside while 0 <= xr - 1/2 and xr + 3/2 < width.
+        r.inside_from = std::clamp(static_cast<int>(std::ceil(0.5 - x_r)), 0, count);
+        r.inside_to = std::clamp(static_cast<int>(std::ceil(right_image.width() - 1.5 - x_r)), r.inside_from, count);
+      } else {
+        columns.resize(static_cast<std::size_t>(count) + 2);
+        r.inside_from = r.inside_to = 0;
       }
+      r.left = left_image.row(y) + first;
+      r.right = columns.data();
+      r.own_from = own_first - first, r.own_to = own_last - first + 1;
+      r.disparity = d;
+      paint_row(r, count, disparity.row(y) + first, confidence.row(y) + first);
     }
   }
 }
