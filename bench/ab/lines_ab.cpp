@@ -11,7 +11,8 @@
 // else ../shared/data), resized to 640x480 for the extraction with default
 // parameters, as keystone_line_peers times it; the 32 pairs of all layouts at their
 // size for the line stereo, as keystone_stereo_peers times it. Per input the best of
-// RUNS runs of each, summed; and whether A and B give the same segments and maps.
+// RUNS runs of each, summed, for the whole and for each stage apart; and whether A
+// and B give the same segments and maps.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -19,6 +20,7 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <utility>
 #include <vector>
 
 #include "keystone/dataset.hpp"
@@ -62,43 +64,52 @@ std::uint64_t hash_maps(const LineStereoResult& r) {
   return h;
 }
 
+// Per input, each stage's best of the runs (a stage's best may come from another run
+// than the total's), summed over the inputs.
+template <typename Timing>
+class BestTimes {
+ public:
+  explicit BestTimes(std::vector<double Timing::*> stages) : stages_(std::move(stages)), sums_(stages_.size(), 0) {}
+  void add(const std::vector<Timing>& runs) {
+    for (std::size_t k = 0; k < stages_.size(); ++k) {
+      double best = 1e9;
+      for (const Timing& t : runs) best = std::min(best, t.*stages_[k]);
+      sums_[k] += best;
+    }
+  }
+  double operator[](std::size_t k) const { return sums_[k]; }
+
+ private:
+  std::vector<double Timing::*> stages_;
+  std::vector<double> sums_;
+};
+
 void compare_extraction(const fs::path& root, int runs) {
-  double a = 0, b = 0, a_segmentation = 0, b_segmentation = 0;
+  const std::vector<double LineTiming::*> stages = {&LineTiming::total, &LineTiming::gradients, &LineTiming::thinning,
+                                                    &LineTiming::segmentation, &LineTiming::cleanup};
+  BestTimes<LineTiming> a(stages), b(stages);
   bool same = true;
   for (const SceneRef& ref : find_middlebury_scenes(root / "middlebury", {"v2", "2005-2006-third", "2014-quarter"})) {
     const Image<Gray8> view = keystone::bench::at_benchmark_size(to_gray(load_scene(ref).left));
-    LineTiming best_a{1e9, 1e9, 1e9, 1e9, 1e9, 1e9}, best_b = best_a;
+    std::vector<LineTiming> runs_a, runs_b;
     for (int i = 0; i < runs; ++i) {
       const LineExtraction ea = extract_lines(view), eb = extract_lines_b(view, LineParams{});
-      best_a.total = std::min(best_a.total, ea.timing.total);
-      best_b.total = std::min(best_b.total, eb.timing.total);
-      best_a.segmentation = std::min(best_a.segmentation, ea.timing.segmentation);
-      best_b.segmentation = std::min(best_b.segmentation, eb.timing.segmentation);
+      runs_a.push_back(ea.timing), runs_b.push_back(eb.timing);
       same = same && hash_segments(ea.segments) == hash_segments(eb.segments);
     }
-    a += best_a.total, b += best_b.total;
-    a_segmentation += best_a.segmentation, b_segmentation += best_b.segmentation;
+    a.add(runs_a), b.add(runs_b);
   }
-  std::printf("extraction, 25 views at 640x480: A %.2f ms, B %.2f ms, B/A %.3f (segmentation B/A %.3f), %s\n", a, b,
-              b / a, b_segmentation / a_segmentation, same ? "same segments" : "segments differ");
+  std::printf(
+      "extraction, 25 views at 640x480: A %.2f ms, B %.2f ms, B/A %.3f; B/A of A's ms: gradients %.3f of %.2f, "
+      "thinning %.3f of %.2f, segmentation %.3f of %.2f, cleanup %.3f of %.2f; %s\n",
+      a[0], b[0], b[0] / a[0], b[1] / a[1], a[1], b[2] / a[2], a[2], b[3] / a[3], a[3], b[4] / a[4], a[4],
+      same ? "same segments" : "segments differ");
 }
 
-// Each stage's best of the runs, and the best total, summed over the pairs.
-struct StereoTimes {
-  double lines = 0, matching = 0, map = 0, total = 0;
-  void add_best(const std::vector<LineStereoTiming>& runs) {
-    const auto best = [&](double LineStereoTiming::*stage) {
-      double b = 1e9;
-      for (const LineStereoTiming& t : runs) b = std::min(b, t.*stage);
-      return b;
-    };
-    lines += best(&LineStereoTiming::lines), matching += best(&LineStereoTiming::matching);
-    map += best(&LineStereoTiming::map), total += best(&LineStereoTiming::total);
-  }
-};
-
 void compare_stereo(const fs::path& root, int runs) {
-  StereoTimes a, b;
+  const std::vector<double LineStereoTiming::*> stages = {&LineStereoTiming::total, &LineStereoTiming::lines,
+                                                          &LineStereoTiming::matching, &LineStereoTiming::map};
+  BestTimes<LineStereoTiming> a(stages), b(stages);
   bool same = true;
   LineStereoResult ra, rb;
   for (const SceneRef& ref : find_middlebury_scenes(root / "middlebury")) {
@@ -113,11 +124,12 @@ void compare_stereo(const fs::path& root, int runs) {
       runs_a.push_back(ra.timing), runs_b.push_back(rb.timing);
       same = same && hash_maps(ra) == hash_maps(rb);
     }
-    a.add_best(runs_a), b.add_best(runs_b);
+    a.add(runs_a), b.add(runs_b);
   }
-  std::printf("line stereo, 32 pairs: A %.2f ms, B %.2f ms, B/A %.3f (lines %.3f, matching %.3f, map %.3f), %s\n",
-              a.total, b.total, b.total / a.total, b.lines / a.lines, b.matching / a.matching, b.map / a.map,
-              same ? "same maps" : "maps differ");
+  std::printf(
+      "line stereo, 32 pairs: A %.2f ms, B %.2f ms, B/A %.3f; B/A of A's ms: lines %.3f of %.2f, matching %.3f of "
+      "%.2f, map %.3f of %.2f; %s\n",
+      a[0], b[0], b[0] / a[0], b[1] / a[1], a[1], b[2] / a[2], a[2], b[3] / a[3], a[3], same ? "same maps" : "maps differ");
 }
 
 }  // namespace
