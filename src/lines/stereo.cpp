@@ -335,20 +335,24 @@ class ScanlineMatcher {
     // Whether a pair of the disparity window qualifies is as unpredictable as the
     // scene: every pair is written, and kept only where it does, without a branch.
     std::size_t count = 0;
-    std::size_t first = 0;
+    // Both views' crossings are sorted by x: the disparity window is a contiguous
+    // run of right crossings, and both its ends only move east from one left
+    // crossing to the next.
+    std::size_t window_first = 0, window_end = 0;
     for (std::size_t i = 0; i < left.size(); ++i) {
-      // Right crossings sorted by x: the disparity window is a contiguous run.
-      while (first < right.size() && left[i].x - right[first].x > p_.max_disparity) ++first;
-      std::size_t end = first;
-      while (end < right.size() && left[i].x - right[end].x >= p_.min_disparity) ++end;
-      if (candidates_.size() < count + (end - first)) candidates_.resize(count + (end - first));
-      for (std::size_t j = first; j < end; ++j) {
+      while (window_first < right.size() && left[i].x - right[window_first].x > p_.max_disparity) ++window_first;
+      window_end = std::max(window_end, window_first);
+      while (window_end < right.size() && left[i].x - right[window_end].x >= p_.min_disparity) ++window_end;
+      const std::size_t window = window_end - window_first;
+      if (candidates_.size() < count + window) candidates_.resize(count + window);
+      for (std::size_t j = window_first; j < window_end; ++j) {
         // Angles lie in (-pi, pi]: their difference, wrapped, in [0, pi].
         const double difference = std::abs(left[i].angle - right[j].angle);
         const double turn = std::min(difference, 2 * std::numbers::pi - difference);
         const double west = std::abs(left[i].west - right[j].west), east = std::abs(left[i].east - right[j].east);
         const double degrees = turn * 180 / std::numbers::pi;
-        const double cost = std::min(west, east) + p_.other_side_weight * std::max(west, east) + p_.angle_weight * degrees;
+        const double cost =
+            std::min(west, east) + p_.other_side_weight * std::max(west, east) + p_.angle_weight * degrees;
         candidates_[count] = {static_cast<int>(i), static_cast<int>(j), cost - 2 * p_.occlusion_cost, cost,
                               static_cast<float>(west), static_cast<float>(east), -1};
         count += static_cast<std::size_t>(!(turn > p_.max_angle_difference) & !(cost >= 2 * p_.occlusion_cost));
