@@ -10,6 +10,7 @@
 #include <random>
 #include <thread>
 
+#include "core/float_bounds.hpp"
 #include "faces/train_window.hpp"
 #include "keystone/cascade_train.hpp"
 #include "keystone/error.hpp"
@@ -61,8 +62,7 @@ std::uint32_t sort_key(float v) {
 // The largest float threshold s <= limit that the XML round trip keeps exactly (the
 // reader takes float(file value) - 1e-5f): windows with a stage sum >= limit pass.
 float stage_threshold_at_most(double limit) {
-  float s = static_cast<float>(limit);
-  if (static_cast<double>(s) > limit) s = std::nextafter(s, -INFINITY);
+  const float s = largest_float_not_above(limit);
   float file_value = s + kStageThresholdEps;
   while (file_value - kStageThresholdEps > s) file_value = std::nextafter(file_value, -INFINITY);
   return file_value - kStageThresholdEps;

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <limits>
 #include <memory>
 #include <span>
 #include <tuple>
@@ -13,6 +12,7 @@
 #include "keystone/error.hpp"
 #include "keystone/lines.hpp"
 #include "keystone/timing.hpp"
+#include "core/float_bounds.hpp"
 #include "core/row_loop.hpp"
 #include "core/row_ring.hpp"
 
@@ -301,10 +301,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
       full_table ? RowRing<std::uint32_t>(*full_table) : RowRing<std::uint32_t>(kBand + 2 * s + 2, w + 1);
   RowRing<float> gx(kBand + 2, w), gy(kBand + 2, w), magnitude(kBand + 2, w);
   const auto gradient_row = [&](int y) { return GradientRow{gx.row(y), gy.row(y), magnitude.row(y)}; };
-  // The smallest float not below min_gradient: comparing floats against it is
-  // comparing against min_gradient.
-  float threshold = static_cast<float>(params.min_gradient);
-  if (threshold < params.min_gradient) threshold = std::nextafter(threshold, std::numeric_limits<float>::infinity());
+  // Comparing floats against it is comparing against min_gradient.
+  const float threshold = smallest_float_not_below(params.min_gradient);
   // The thinned rows: row y is listed once row y + 3 is thinned.
   RowRing<float> kept_gx(4, w), kept_gy(4, w), kept_magnitude(4, w);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };

@@ -12,6 +12,7 @@
 #include "keystone/integral.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/timing.hpp"
+#include "core/float_bounds.hpp"
 #include "core/row_loop.hpp"
 #include "core/row_ring.hpp"
 
@@ -681,8 +682,7 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
     const int y1 = std::min(h - 1, static_cast<int>(std::floor(m.left_bottom.y)));
     RowPaint r{};
     r.confidence = static_cast<float>(m.confidence);
-    r.beaten = r.confidence < m.confidence ? std::nextafter(r.confidence, std::numeric_limits<float>::infinity())
-                                           : r.confidence;
+    r.beaten = smallest_float_not_below(m.confidence);
     r.gain = m.gain, r.bias = m.bias, r.max_difference = p.max_paint_difference;
     for (int y = y0; y <= y1; ++y) {
       const double t = span > 0 ? (y - m.left_top.y) / span : 0.0;
