@@ -1,9 +1,9 @@
 // What the peer programs (bench/line_peers, bench/stereo_peers, bench/ab) share:
 // OpenCV views of Keystone's images, the views resized to the line benchmarks'
-// 640x480, scenes' disparity ranges, the calling thread's CPU time, so that other work on a shared machine does not count (valid
-// because the peers run with cv::setNumThreads(1) and Keystone on the calling
-// thread), median times of methods that take turns, and command-line errors handled
-// as the keystone command does.
+// 640x480, scenes' disparity ranges, the calling thread's CPU time, so that other
+// work on a shared machine does not count (valid because the peers run with
+// cv::setNumThreads(1) and Keystone on the calling thread), median times of methods
+// that take turns, and command-line errors handled as the keystone command does.
 #pragma once
 
 #include <time.h>

@@ -129,7 +129,8 @@ void compare_stereo(const fs::path& root, int runs) {
   std::printf(
       "line stereo, 32 pairs: A %.2f ms, B %.2f ms, B/A %.3f; B/A of A's ms: lines %.3f of %.2f, matching %.3f of "
       "%.2f, map %.3f of %.2f; %s\n",
-      a[0], b[0], b[0] / a[0], b[1] / a[1], a[1], b[2] / a[2], a[2], b[3] / a[3], a[3], same ? "same maps" : "maps differ");
+      a[0], b[0], b[0] / a[0], b[1] / a[1], a[1], b[2] / a[2], a[2], b[3] / a[3], a[3],
+      same ? "same maps" : "maps differ");
 }
 
 }  // namespace

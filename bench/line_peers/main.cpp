@@ -23,9 +23,9 @@
 // thread CPU time, median of RUNS rounds in which each detector runs twice in a row
 // and its second run is timed, the three taking turns round by round, each producing
 // its own output (LSD's and FLD's converted untimed); then each peer's time over
-// Keystone's per scene and the median of those ratios over the scenes. Exit codes: 0 done, 2 bad
-// input (missing data root, no scenes, unreadable file, bad option; one line on
-// stderr), 1 internal error.
+// Keystone's per scene and the median of those ratios over the scenes. Exit codes:
+// 0 done, 2 bad input (missing data root, no scenes, unreadable file, bad option;
+// one line on stderr), 1 internal error.
 //
 // Detectors: keystone::extract_lines(LineParams{}); cv::createLineSegmentDetector(
 // cv::LSD_REFINE_STD); cv::ximgproc::createFastLineDetector() (length_threshold 10,
