@@ -617,7 +617,7 @@ void verify(LineMatch& m, const RowLine& a, ImageView<const Gray8> left, ImageVi
 // samples at xr - 1/2 and xr + 1/2), mapped by the match's left = gain right + bias.
 // Outside the right view every level is alike.
 struct RowPaint {
-  const Gray8* left;   // the left row
+  const float* left;   // the left row's levels
   const float* right;  // right columns c0, c0 + 1, ... interpolated between rows (interpolated_columns)
   float fx;            // the first pixel's west sample lies fx past column c0
   int inside_from, inside_to;  // pixels [inside_from, inside_to) have all three samples inside the right view
@@ -628,13 +628,18 @@ struct RowPaint {
   double gain, bias, max_difference;
 };
 
+constexpr int kPaintLanes = 8;  // floats in an AVX2 vector
+
 // The row's pixels 0 .. count - 1, counted from its first column, at which
 // `disparity` and `confidence` point too. Without branches: whether a pixel looks
 // alike is as unpredictable as the scene, and the branches it took were a fifth of
-// the map's time.
-KEYSTONE_ROW_LOOP void paint_row(const RowPaint& r, int count, float* __restrict disparity,
+// the map's time. The loop runs over `lanes` >= count pixels, whose samples and map
+// pixels must exist, and leaves those past count as they are: a row paints 5 to 12
+// pixels, which the vector loop would otherwise leave to its scalar remainder, with
+// a branch per select (the map stage took 1.27 times as long).
+KEYSTONE_ROW_LOOP void paint_row(const RowPaint& r, int count, int lanes, float* __restrict disparity,
                                  float* __restrict confidence) {
-  const Gray8* __restrict left = r.left;
+  const float* __restrict left = r.left;
   const float* __restrict v = r.right;
   const float fx = r.fx;
   // xr lies half a pixel east of its west sample: in the first column pair or the second.
@@ -646,7 +651,7 @@ KEYSTONE_ROW_LOOP void paint_row(const RowPaint& r, int count, float* __restrict
   const double gain = r.gain, bias = r.bias, max_difference = r.max_difference;
   const int inside_from = r.inside_from, inside_to = r.inside_to, own_from = r.own_from, own_to = r.own_to;
   const float beaten = r.beaten, painted_confidence = r.confidence, painted_disparity = r.disparity;
-  for (int k = 0; k < count; ++k) {
+  for (int k = 0; k < lanes; ++k) {
     const float v0 = v[k], v1 = v[k + 1], v2 = v[k + 2];
     const float west_sample = v0 + fx * (v1 - v0), east_sample = v1 + fx * (v2 - v1);
     const float c0 = v[k + centre_column], c1 = v[k + centre_column + 1];
@@ -659,7 +664,7 @@ KEYSTONE_ROW_LOOP void paint_row(const RowPaint& r, int count, float* __restrict
     const bool alike = (l - mapped_high <= max_difference) & (mapped_low - l <= max_difference);
     const bool outside = (k < inside_from) | (k >= inside_to);
     const bool own = (k >= own_from) & (k < own_to);
-    const bool paints = (confidence[k] < beaten) & (own | outside | alike);
+    const bool paints = (k < count) & (confidence[k] < beaten) & (own | outside | alike);
     confidence[k] = paints ? painted_confidence : confidence[k];
     disparity[k] = paints ? painted_disparity : disparity[k];
   }
@@ -674,7 +679,7 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
            ImageView<const Gray8> right_image, const VerticalOffset& offset, const LineStereoParams& p,
            Image<GrayF>& disparity, Image<GrayF>& confidence) {
   const int w = disparity.width(), h = disparity.height();
-  std::vector<float> columns;
+  std::vector<float> columns, left_levels;
   for (const LineMatch& m : matches) {
     const RowLine& a = left[static_cast<std::size_t>(m.left)];
     const double span = m.left_bottom.y - m.left_top.y;
@@ -704,6 +709,8 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
       const int first = std::max(0, x0), last = std::min(w - 1, x1);
       if (first > last) continue;
       const int count = last - first + 1;
+      // Whole vectors where the row has room (see paint_row()).
+      const int lanes = std::min((count + kPaintLanes - 1) / kPaintLanes * kPaintLanes, w - first);
       // Pixel k's right position xr = x_r + k, x_r exact in doubles (an integer minus a float).
       const double x_r = first - static_cast<double>(d);
       const double yr = y - offset.at(x_r + 0.5 * (count - 1));
@@ -711,19 +718,23 @@ void paint(const std::vector<LineMatch>& matches, const std::vector<RowLine>& le
       const int c0 = static_cast<int>(std::floor(x_r - 0.5));
       r.fx = static_cast<float>(x_r - 0.5 - c0);
       if (yr >= 0 && yr + 1 < right_image.height()) {
-        interpolated_columns(right_image, c0, count + 2, yr, columns);
+        interpolated_columns(right_image, c0, lanes + 2, yr, columns);
         // Inside while 0 <= xr - 1/2 and xr + 3/2 < width.
         r.inside_from = std::clamp(static_cast<int>(std::ceil(0.5 - x_r)), 0, count);
         r.inside_to = std::clamp(static_cast<int>(std::ceil(right_image.width() - 1.5 - x_r)), r.inside_from, count);
       } else {
-        columns.resize(static_cast<std::size_t>(count) + 2);
+        columns.resize(static_cast<std::size_t>(lanes) + 2);
         r.inside_from = r.inside_to = 0;
       }
-      r.left = left_image.row(y) + first;
+      // As floats, the loop's narrowest type: with bytes among its inputs a vector
+      // would span 32 pixels.
+      left_levels.resize(static_cast<std::size_t>(lanes));
+      std::copy_n(left_image.row(y) + first, lanes, left_levels.begin());
+      r.left = left_levels.data();
       r.right = columns.data();
       r.own_from = own_first - first, r.own_to = own_last - first + 1;
       r.disparity = d;
-      paint_row(r, count, disparity.row(y) + first, confidence.row(y) + first);
+      paint_row(r, count, lanes, disparity.row(y) + first, confidence.row(y) + first);
     }
   }
 }
