@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <span>
 #include <tuple>
@@ -225,7 +226,11 @@ int strength_bin(float magnitude) {
 }
 
 struct RidgeMap {
-  int width = 0, blocks_per_row = 0;
+  int blocks_per_row = 0;
+  // Of `rank`, whose rows are padded to whole blocks: a cell's block is its offset /
+  // kBlock, so that region growing finds a neighbour's number from the neighbour's
+  // offset alone, a constant away from the pixel's, without multiplying by the row.
+  int stride = 0;
   // By number, room for a thinned pixel per pixel: only the pages the listed
   // pixels reach are ever touched.
   std::unique_ptr<RidgeDirection[]> directions;
@@ -235,12 +240,8 @@ struct RidgeMap {
   Image<std::uint8_t> rank;
   std::vector<std::int32_t> bin_count = std::vector<std::int32_t>(kStrengthBins, 0);  // by strength_bin()
 
-  std::int32_t number(int x, int y, std::uint8_t cell) const {
-    // Coordinates are never negative: an unsigned division is a shift.
-    return block_first[static_cast<std::size_t>(y) * static_cast<std::size_t>(blocks_per_row) +
-                       static_cast<std::size_t>(x) / kBlock] +
-           cell - 1;
-  }
+  // The number of the thinned pixel at `offset` in `rank`, whose cell is `cell`.
+  std::int32_t number(std::uint32_t offset, std::uint8_t cell) const { return block_first[offset / kBlock] + cell - 1; }
 };
 
 // Bit i set where flags[i] (0 or 1) is 1, for the kBlock flags from `flags`.
@@ -288,9 +289,9 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   assert(!full_table || (full_table->width() == image.width() + 1 && full_table->height() == image.height() + 1));
   const int w = image.width(), h = image.height(), s = params.haar_scale;
   RidgeMap map;
-  map.width = w;
   map.blocks_per_row = (w + kBlock - 1) / kBlock;
-  map.rank = Image<std::uint8_t>(w, h, 0);
+  map.stride = map.blocks_per_row * kBlock;
+  map.rank = Image<std::uint8_t>(map.stride, h, 0);
   map.block_first.assign(static_cast<std::size_t>(map.blocks_per_row) * static_cast<std::size_t>(h), 0);
   const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   map.directions = std::make_unique_for_overwrite<RidgeDirection[]>(pixels);
@@ -376,7 +377,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
 // A thinned pixel as region growing visits it.
 struct Pixel {
   int x, y;
-  std::int32_t index;  // in the RidgeMap's lists
+  std::int32_t index;    // in the RidgeMap's lists
+  std::uint32_t offset;  // in the RidgeMap's rank image
 };
 
 // A line-support region's fit: weighted centroid, principal direction and the
@@ -473,7 +475,7 @@ unsigned free_neighbours(const std::uint8_t* centre, int w) {
 // (dot product against cos(tolerance)), which needs no trigonometry per pixel.
 std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   const std::span<const RidgeFeatures> features(map.features.get(), static_cast<std::size_t>(map.count));
-  const int w = map.width, h = map.rank.height();
+  const int stride = map.stride, h = map.rank.height();
   // Strongest first, by a counting sort on the magnitude in quarter levels; scan
   // order within a bin keeps the result independent of any sort's tie-breaking.
   std::vector<std::int32_t> start(kStrengthBins, 0);
@@ -495,6 +497,8 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   constexpr int kDx[9] = {-1, 0, 1, -1, 0, 1, -1, 0, 1};
   constexpr int kDy[9] = {-1, -1, -1, 0, 0, 0, 1, 1, 1};
   std::uint8_t* rank = map.rank.data();
+  int neighbour_offset[9];
+  for (int k = 0; k < 9; ++k) neighbour_offset[k] = kDy[k] * stride + kDx[k];
   // The region being grown, in the order its pixels joined; it is also the queue of
   // pixels whose neighbours are still to try (breadth first, as LSD grows). A line
   // grown from within thus advances at both ends in turn, and each step reads a pixel
@@ -502,7 +506,8 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // Left uninitialised: most regions are small.
   const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
   const auto grow = [&, work = work.get(), directions = map.directions.get()](const Seed seed, std::uint8_t& seed_cell) {
-    work[0] = {seed.x, seed.y, map.number(seed.x, seed.y, seed_cell)};
+    const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
+    work[0] = {seed.x, seed.y, map.number(seed_offset, seed_cell), seed_offset};
     seed_cell = 0;
     std::size_t region_size = 1;
     Point2 sum{0, 0};
@@ -513,12 +518,12 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
       // Compared against the mean direction times its length: no division per pixel.
       const double limit = min_cos * std::sqrt(sum.x * sum.x + sum.y * sum.y);
       // Thinned pixels keep a one-pixel margin (see thin_row()), so neighbours are inside.
-      std::uint8_t* centre = rank + p.y * w + p.x;
-      for (unsigned mask = free_neighbours(centre, w); mask != 0; mask &= mask - 1) {
+      for (unsigned mask = free_neighbours(rank + p.offset, stride); mask != 0; mask &= mask - 1) {
         const int k = std::countr_zero(mask);
         const int x = p.x + kDx[k], y = p.y + kDy[k];
-        std::uint8_t& cell = centre[kDy[k] * w + kDx[k]];
-        const std::int32_t index = map.number(x, y, cell);
+        const std::uint32_t offset = p.offset + static_cast<std::uint32_t>(neighbour_offset[k]);
+        std::uint8_t& cell = rank[offset];
+        const std::int32_t index = map.number(offset, cell);
         const RidgeDirection e = directions[static_cast<std::size_t>(index)];
         // Most neighbours tried join (nine in ten on the Middlebury views, once
         // thinning has dropped the pixels that agree with none), so a branch is
@@ -526,7 +531,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         // this test's arithmetic, where a join written without a branch made the
         // queue's end, and so the next pixel, depend on it (6 to 9 % of the stage).
         if (e.ux * sum.x + e.uy * sum.y < limit) continue;
-        work[region_size++] = {x, y, index};
+        work[region_size++] = {x, y, index, offset};
         cell = 0;
       }
     }
@@ -542,11 +547,11 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
     std::size_t count = 0;
     for (std::size_t i = chunk; i < std::min(chunk + kChunk, features.size()); ++i) {
       free_seeds[count] = i;
-      count += rank[seeds[i].y * w + seeds[i].x] != 0;
+      count += rank[seeds[i].y * stride + seeds[i].x] != 0;
     }
     for (std::size_t j = 0; j < count; ++j) {
       const Seed seed = seeds[free_seeds[j]];
-      std::uint8_t& seed_cell = rank[seed.y * w + seed.x];
+      std::uint8_t& seed_cell = rank[seed.y * stride + seed.x];
       if (seed_cell == 0) continue;
       const std::span<const Pixel> region = grow(seed, seed_cell);
       if (!may_reach(region, params.min_length)) continue;
@@ -665,6 +670,10 @@ void check_input(ImageView<const Gray8> image, const LineParams& params) {
   params.validate();
   require(image.width() >= 2 * params.haar_scale + 3 && image.height() >= 2 * params.haar_scale + 3,
           "lines: image too small for the Haar scale");
+  // Thinned pixels are numbered, and the cells of their map (rows rounded up to
+  // whole blocks) addressed, in 32 bits.
+  const std::int64_t cells = (std::int64_t{image.width()} + kBlock - 1) / kBlock * kBlock * image.height();
+  require(cells <= std::numeric_limits<std::int32_t>::max(), "lines: image too large (2^31 pixels or more)");
 }
 
 LineExtraction extract(ImageView<const Gray8> image, const LineParams& params, Image<std::uint32_t>* full_table) {

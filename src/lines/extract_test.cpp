@@ -194,6 +194,14 @@ TEST(ExtractLines, KeepsTheCallersTableOnBadInputAndReplacesAnEmptiedOne) {
   EXPECT_EQ(kept.box({30, 30, 40, 40}), 40u * 40u * 200u);
 }
 
+// Thinned pixels are numbered in 32 bits: an image of 2^31 pixels is refused before
+// any of them is read (the view's one pixel would not hold them).
+TEST(ExtractLines, RefusesImagesTooLargeToNumberTheirPixels) {
+  const Gray8 pixel = 0;
+  const ImageView<const Gray8> huge(&pixel, 65536, 32768, 65536);
+  EXPECT_THROW(extract_lines(huge), InputError);
+}
+
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
 // recorded when thinned pixels whose agreeing neighbours and theirs are fewer than
 // three were first dropped, regions first grown breadth first, seeds first binned by
