@@ -3,9 +3,11 @@
 // 640x480, scenes' disparity ranges, the calling thread's CPU time, so that other
 // work on a shared machine does not count (valid because the peers run with
 // cv::setNumThreads(1) and Keystone on the calling thread), median times of methods
-// that take turns, and command-line errors handled as the keystone command does.
+// that take turns, freed memory kept by the process while they do, and command-line
+// errors handled as the keystone command does.
 #pragma once
 
+#include <malloc.h>
 #include <time.h>
 
 #include <algorithm>
@@ -13,6 +15,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -39,6 +42,16 @@ inline Image<Gray8> at_benchmark_size(const Image<Gray8>& gray) {
   const bool shrinks = gray.width() >= out.width() && gray.height() >= out.height();
   cv::resize(as_mat(gray), resized, resized.size(), 0, 0, shrinks ? cv::INTER_AREA : cv::INTER_LINEAR);
   return out;
+}
+
+// Memory freed stays with the process (glibc: no trimming, nothing below 32 MB mapped
+// apart), as in a robot's loop once its heap has grown to what a frame needs:
+// otherwise one method's frees decide the next run's page faults, and the times of
+// the same build moved by a fifth with the order of the methods. Called first thing
+// in main().
+inline void keep_freed_memory() {
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
 }
 
 inline double thread_cpu_ms() {

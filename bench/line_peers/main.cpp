@@ -22,7 +22,8 @@
 // enlarge it by repeating pixels into stairs; most views of v2 and 2005-2006 grow):
 // thread CPU time, median of RUNS rounds in which each detector runs twice in a row
 // and its second run is timed, the three taking turns round by round, each producing
-// its own output (LSD's and FLD's converted untimed); then each peer's time over
+// its own output (LSD's and FLD's converted untimed), with freed memory kept by the
+// process (keep_freed_memory() in peer_programs.hpp); then each peer's time over
 // Keystone's per scene and the median of those ratios over the scenes. Exit codes:
 // 0 done, 2 bad input (missing data root, no scenes, unreadable file, bad option;
 // one line on stderr), 1 internal error.
@@ -249,6 +250,7 @@ int run(const std::string& data, const std::vector<std::string>& layouts, const 
 }  // namespace
 
 int main(int argc, char** argv) {
+  keystone::bench::keep_freed_memory();
   CLI::App app{"Line-segment repeatability of Keystone, LSD and FLD on the Middlebury stereo data"};
   std::string data, json_path;
   std::vector<std::string> layouts = {"v2", "2005-2006-third", "2014-quarter"};

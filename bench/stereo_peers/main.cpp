@@ -18,8 +18,8 @@
 // round each method runs twice in a row and its second run is timed, the methods
 // taking turns round by round. Each method is set up once per scene (the peers'
 // objects made, not timed) and timed producing its own output (OpenCV's fixed-point
-// map, converted to floats untimed), with freed memory kept by the process (see
-// main()).
+// map, converted to floats untimed), with freed memory kept by the process
+// (keep_freed_memory() in peer_programs.hpp).
 //
 // --shake: the right image shifted down by 1, 2 and 3 px and rotated by 0.5 degrees
 // about its centre (cv::warpAffine, bilinear, borders replicated); the bad-2 and
@@ -41,8 +41,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -339,12 +337,7 @@ void shake(const Args& args, const std::vector<LoadedScene>& scenes) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Memory freed stays with the process (glibc: no trimming, nothing below 32 MB
-  // mapped apart), as in a robot's loop once its heap has grown to what a frame
-  // needs: otherwise one method's frees decide the next method's page faults, and
-  // the times of the same build moved by a fifth with the order of the methods.
-  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  keystone::bench::keep_freed_memory();
   CLI::App app{"Keystone line stereo against OpenCV StereoBM and StereoSGBM"};
   Args args;
   app.add_option("--data", args.data, "data root (default: $KEYSTONE_DATA or ../shared/data)");
