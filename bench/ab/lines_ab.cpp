@@ -12,7 +12,8 @@
 // parameters, as keystone_line_peers times it; the 32 pairs of all layouts at their
 // size for the line stereo, as keystone_stereo_peers times it. Per input the best of
 // RUNS runs of each, summed, for the whole and for each stage apart; and whether A
-// and B give the same segments and maps.
+// and B give the same segments and maps. Freed memory stays with the process, as in
+// the peer programs (keep_freed_memory()).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -136,6 +137,7 @@ void compare_stereo(const fs::path& root, int runs) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  keystone::bench::keep_freed_memory();
   try {
     const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
     const fs::path root = data_root();

@@ -313,7 +313,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   // agreement of row y + 1, the pruning of row y for the reach of row y + 1. Columns
   // 0 and w - 1 and rows 0 and h - 1 agree with nothing: zeros.
   RowRing<std::uint8_t> forward(2, w), agreeing(3, w), agree_count(3, w), reach(3, w);
-  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.blocks_per_row * kBlock), 0);
+  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.stride), 0);
   const std::uint8_t min_reach = params.min_length > 2 * std::numbers::sqrt2 ? 5 : 3;
   const auto keep_and_list = [&](int y) {
     keep_row(agreeing.row(y), reach.row(y - 1), reach.row(y), reach.row(y + 1), min_reach, w, ridge.data());
@@ -461,10 +461,10 @@ bool may_reach(std::span<const Pixel> region, double min_length) {
 
 // Bit k (k = 3 (dy + 1) + dx + 1) set where the neighbour at (dx, dy) is free; the
 // centre's bit is never set.
-unsigned free_neighbours(const std::uint8_t* centre, int w) {
-  const std::uint8_t* a = centre - w - 1;
+unsigned free_neighbours(const std::uint8_t* centre, int stride) {
+  const std::uint8_t* a = centre - stride - 1;
   const std::uint8_t* c = centre - 1;
-  const std::uint8_t* b = centre + w - 1;
+  const std::uint8_t* b = centre + stride - 1;
   return static_cast<unsigned>((a[0] != 0) | (a[1] != 0) << 1 | (a[2] != 0) << 2 | (c[0] != 0) << 3 |
                                (c[2] != 0) << 5 | (b[0] != 0) << 6 | (b[1] != 0) << 7 | (b[2] != 0) << 8);
 }
@@ -505,7 +505,8 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // that joined a step or more before, not the one that joined last.
   // Left uninitialised: most regions are small.
   const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
-  const auto grow = [&, work = work.get(), directions = map.directions.get()](const Seed seed, std::uint8_t& seed_cell) {
+  const auto grow = [&, work = work.get(), directions = map.directions.get()](const Seed seed,
+                                                                              std::uint8_t& seed_cell) {
     const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
     work[0] = {seed.x, seed.y, map.number(seed_offset, seed_cell), seed_offset};
     seed_cell = 0;
@@ -673,7 +674,8 @@ void check_input(ImageView<const Gray8> image, const LineParams& params) {
   // Thinned pixels are numbered, and the cells of their map (rows rounded up to
   // whole blocks) addressed, in 32 bits.
   const std::int64_t cells = (std::int64_t{image.width()} + kBlock - 1) / kBlock * kBlock * image.height();
-  require(cells <= std::numeric_limits<std::int32_t>::max(), "lines: image too large (2^31 pixels or more)");
+  require(cells <= std::numeric_limits<std::int32_t>::max(),
+          "lines: image too large (its rows, rounded up to multiples of 64 pixels, hold 2^31 pixels or more)");
 }
 
 LineExtraction extract(ImageView<const Gray8> image, const LineParams& params, Image<std::uint32_t>* full_table) {

@@ -194,12 +194,13 @@ TEST(ExtractLines, KeepsTheCallersTableOnBadInputAndReplacesAnEmptiedOne) {
   EXPECT_EQ(kept.box({30, 30, 40, 40}), 40u * 40u * 200u);
 }
 
-// Thinned pixels are numbered in 32 bits: an image of 2^31 pixels is refused before
-// any of them is read (the view's one pixel would not hold them).
+// Thinned pixels are numbered in 32 bits, over rows rounded up to multiples of 64
+// pixels: an image whose rows so rounded hold 2^31 pixels is refused before any of
+// them is read (the view's one pixel would not hold them), even with 32768 fewer.
 TEST(ExtractLines, RefusesImagesTooLargeToNumberTheirPixels) {
   const Gray8 pixel = 0;
-  const ImageView<const Gray8> huge(&pixel, 65536, 32768, 65536);
-  EXPECT_THROW(extract_lines(huge), InputError);
+  EXPECT_THROW(extract_lines(ImageView<const Gray8>(&pixel, 65536, 32768, 65536)), InputError);
+  EXPECT_THROW(extract_lines(ImageView<const Gray8>(&pixel, 65535, 32768, 65535)), InputError);
 }
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
