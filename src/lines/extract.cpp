@@ -217,6 +217,10 @@ struct RidgeFeatures {
 // region growing reads that byte for every neighbour, so it should stay in cache.
 constexpr int kBlock = 64;
 
+// Blocks in a row of `width` pixels; 64-bit, so that the size check can count them
+// for any width.
+constexpr std::int64_t blocks_in(int width) { return (std::int64_t{width} + kBlock - 1) / kBlock; }
+
 // Region growing starts from the strongest thinned pixels: they are counted by
 // quarter gray levels of magnitude, strongest first, while they are listed. The Haar
 // features are mean differences of 8-bit levels, so no magnitude exceeds 255 sqrt(2).
@@ -227,16 +231,15 @@ int strength_bin(float magnitude) {
 
 struct RidgeMap {
   int blocks_per_row = 0;
-  // Of `rank`, whose rows are padded to whole blocks: a cell's block is its offset /
-  // kBlock, so that region growing finds a neighbour's number from the neighbour's
-  // offset alone, a constant away from the pixel's, without multiplying by the row.
-  int stride = 0;
   // By number, room for a thinned pixel per pixel: only the pages the listed
   // pixels reach are ever touched.
   std::unique_ptr<RidgeDirection[]> directions;
   std::unique_ptr<RidgeFeatures[]> features;
   std::int32_t count = 0;                  // thinned pixels listed
   std::vector<std::int32_t> block_first;   // number of each block's first thinned pixel, row by row
+  // Rows padded to whole blocks: a cell's block is its offset / kBlock, so that
+  // region growing finds a neighbour's number from the neighbour's offset alone, a
+  // constant away from the pixel's, without multiplying by the row.
   Image<std::uint8_t> rank;
   std::vector<std::int32_t> bin_count = std::vector<std::int32_t>(kStrengthBins, 0);  // by strength_bin()
 
@@ -289,9 +292,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   assert(!full_table || (full_table->width() == image.width() + 1 && full_table->height() == image.height() + 1));
   const int w = image.width(), h = image.height(), s = params.haar_scale;
   RidgeMap map;
-  map.blocks_per_row = (w + kBlock - 1) / kBlock;
-  map.stride = map.blocks_per_row * kBlock;
-  map.rank = Image<std::uint8_t>(map.stride, h, 0);
+  map.blocks_per_row = static_cast<int>(blocks_in(w));
+  map.rank = Image<std::uint8_t>(map.blocks_per_row * kBlock, h, 0);
   map.block_first.assign(static_cast<std::size_t>(map.blocks_per_row) * static_cast<std::size_t>(h), 0);
   const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   map.directions = std::make_unique_for_overwrite<RidgeDirection[]>(pixels);
@@ -313,7 +315,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   // agreement of row y + 1, the pruning of row y for the reach of row y + 1. Columns
   // 0 and w - 1 and rows 0 and h - 1 agree with nothing: zeros.
   RowRing<std::uint8_t> forward(2, w), agreeing(3, w), agree_count(3, w), reach(3, w);
-  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.stride), 0);
+  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.rank.width()), 0);
   const std::uint8_t min_reach = params.min_length > 2 * std::numbers::sqrt2 ? 5 : 3;
   const auto keep_and_list = [&](int y) {
     keep_row(agreeing.row(y), reach.row(y - 1), reach.row(y), reach.row(y + 1), min_reach, w, ridge.data());
@@ -378,7 +380,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
 struct Pixel {
   int x, y;
   std::int32_t index;    // in the RidgeMap's lists
-  std::uint32_t offset;  // in the RidgeMap's rank image
+  std::uint32_t offset;  // in the RidgeMap's rank image, kept so that a step needs no multiplication
 };
 
 // A line-support region's fit: weighted centroid, principal direction and the
@@ -475,7 +477,7 @@ unsigned free_neighbours(const std::uint8_t* centre, int stride) {
 // (dot product against cos(tolerance)), which needs no trigonometry per pixel.
 std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   const std::span<const RidgeFeatures> features(map.features.get(), static_cast<std::size_t>(map.count));
-  const int stride = map.stride, h = map.rank.height();
+  const int stride = map.rank.width(), h = map.rank.height();
   // Strongest first, by a counting sort on the magnitude in quarter levels; scan
   // order within a bin keeps the result independent of any sort's tie-breaking.
   std::vector<std::int32_t> start(kStrengthBins, 0);
@@ -506,10 +508,9 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // Left uninitialised: most regions are small.
   const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
   const auto grow = [&, work = work.get(), directions = map.directions.get()](const Seed seed,
-                                                                              std::uint8_t& seed_cell) {
-    const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
-    work[0] = {seed.x, seed.y, map.number(seed_offset, seed_cell), seed_offset};
-    seed_cell = 0;
+                                                                              std::uint32_t seed_offset) {
+    work[0] = {seed.x, seed.y, map.number(seed_offset, rank[seed_offset]), seed_offset};
+    rank[seed_offset] = 0;
     std::size_t region_size = 1;
     Point2 sum{0, 0};
     for (std::size_t next = 0; next < region_size; ++next) {
@@ -552,9 +553,9 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
     }
     for (std::size_t j = 0; j < count; ++j) {
       const Seed seed = seeds[free_seeds[j]];
-      std::uint8_t& seed_cell = rank[seed.y * stride + seed.x];
-      if (seed_cell == 0) continue;
-      const std::span<const Pixel> region = grow(seed, seed_cell);
+      const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
+      if (rank[seed_offset] == 0) continue;
+      const std::span<const Pixel> region = grow(seed, seed_offset);
       if (!may_reach(region, params.min_length)) continue;
       const Fit f = fit_line(region, features);
       if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);
@@ -673,7 +674,7 @@ void check_input(ImageView<const Gray8> image, const LineParams& params) {
           "lines: image too small for the Haar scale");
   // Thinned pixels are numbered, and the cells of their map (rows rounded up to
   // whole blocks) addressed, in 32 bits.
-  const std::int64_t cells = (std::int64_t{image.width()} + kBlock - 1) / kBlock * kBlock * image.height();
+  const std::int64_t cells = blocks_in(image.width()) * kBlock * image.height();
   require(cells <= std::numeric_limits<std::int32_t>::max(),
           "lines: image too large (its rows, rounded up to multiples of 64 pixels, hold 2^31 pixels or more)");
 }
