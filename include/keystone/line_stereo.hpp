@@ -59,8 +59,11 @@ struct LineStereoParams {
   int max_dy = 4;
   // Segments closer than this to horizontal are not matched (radians).
   double min_angle = 20.0 * std::numbers::pi / 180;
-  // Rows between two matching scanlines; each scanline votes for its pairs.
-  int band_height = 2;
+  // Rows between two matching scanlines; each scanline votes for its pairs. Every
+  // third row, with one vote enough (min_votes): the verification below keeps the
+  // map as accurate as every second row with two votes, for about a sixth less of
+  // the matching's time (docs/lines.md).
+  int band_height = 3;
   // Side boxes: side_width px wide, 2 side_half_height + 1 rows tall, starting
   // side_gap px (measured across the segment) away from it, clear of the edge's blur.
   int side_width = 4;
@@ -78,7 +81,7 @@ struct LineStereoParams {
   // less than two unpaired crossings.
   double occlusion_cost = 10;
   // A segment pair needs this many scanline votes to be reported.
-  int min_votes = 2;
+  int min_votes = 1;
   // Verification: the pixels within verify_radius columns of a matched segment
   // must correlate (zero-mean normalised) at least min_agreement with the right
   // pixels the match's disparity points at; and the match's confidence must reach
