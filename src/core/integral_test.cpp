@@ -7,6 +7,9 @@
 #include <cstdint>
 #include <random>
 #include <utility>
+#include <vector>
+
+#include "core/integral_row.hpp"
 
 namespace keystone {
 namespace {
@@ -183,6 +186,39 @@ TEST(IntegralImage, BoxSumsAreExactWhenTheTableWraps) {
     ASSERT_LT(expected, kWrap);
     ASSERT_EQ(static_cast<std::uint64_t>(sum.box(r)), expected)
         << "rect " << r.x << "," << r.y << " " << r.width << "x" << r.height;
+  }
+}
+
+// Every variant of a table row, whichever the CPU picks, against the scalar loop:
+// rows of every width up to 80 (whole steps of 16 pixels and remainders), of
+// saturated and random pixels, on random rows above (whose sums may wrap).
+TEST(IntegralImage, EveryRowVariantMatchesTheScalarRow) {
+  using Row = void (*)(const Gray8*, const std::uint32_t*, std::uint32_t*, int);
+  std::vector<std::pair<const char*, Row>> variants = {{"integral_sum_row", integral_sum_row}};
+#if defined(__SSE2__)
+  variants.emplace_back("sse2", detail::integral_sum_row_sse2);
+#endif
+#if KEYSTONE_INTEGRAL_AVX2
+  if (__builtin_cpu_supports("avx2")) variants.emplace_back("avx2", detail::integral_sum_row_avx2);
+#endif
+  std::mt19937 rng(1601);
+  std::uniform_int_distribution<int> level(0, 255);
+  std::uniform_int_distribution<std::uint32_t> table_value;
+  for (int w = 0; w <= 80; ++w) {
+    for (const bool saturated : {true, false}) {
+      std::vector<Gray8> src(static_cast<std::size_t>(w));
+      for (Gray8& v : src) v = saturated ? Gray8{255} : static_cast<Gray8>(level(rng));
+      std::vector<std::uint32_t> above(static_cast<std::size_t>(w) + 1);
+      for (std::uint32_t& v : above) v = table_value(rng);
+      std::vector<std::uint32_t> expected(above.size());
+      expected[0] = 0;
+      detail::integral_sum_row_scalar(src.data(), above.data(), expected.data(), 0, 0, w);
+      for (const auto& [name, row] : variants) {
+        std::vector<std::uint32_t> out(above.size(), 12345u);
+        row(src.data(), above.data(), out.data(), w);
+        ASSERT_EQ(out, expected) << name << ", width " << w << (saturated ? ", saturated" : ", random");
+      }
+    }
   }
 }
 
