@@ -61,8 +61,8 @@ struct LineStereoParams {
   double min_angle = 20.0 * std::numbers::pi / 180;
   // Rows between two matching scanlines; each scanline votes for its pairs. Every
   // third row, with one vote enough (min_votes): the verification below keeps the
-  // map as accurate as every second row with two votes, for about a sixth less of
-  // the matching's time (docs/lines.md).
+  // map as accurate as every second row with two votes, in about 4 % less time
+  // (docs/lines.md).
   int band_height = 3;
   // Side boxes: side_width px wide, 2 side_half_height + 1 rows tall, starting
   // side_gap px (measured across the segment) away from it, clear of the edge's blur.

@@ -1,5 +1,6 @@
 #include "keystone/integral.hpp"
 
+#include "core/cpu.hpp"
 #include "core/integral_row.hpp"
 
 #if defined(__SSE2__)
@@ -88,8 +89,7 @@ __attribute__((target("avx2"))) void integral_sum_row_avx2(const Gray8* __restri
 void integral_sum_row(const Gray8* __restrict src, const std::uint32_t* __restrict above,
                       std::uint32_t* __restrict out, int w) {
 #if KEYSTONE_INTEGRAL_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return detail::integral_sum_row_avx2(src, above, out, w);
+  if (cpu_has_avx2()) return detail::integral_sum_row_avx2(src, above, out, w);
 #endif
 #if defined(__SSE2__)
   detail::integral_sum_row_sse2(src, above, out, w);

@@ -6,7 +6,7 @@
 
 #include "keystone/image.hpp"
 
-#if defined(__GNUC__) && defined(__x86_64__)
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__SSE2__)
 #define KEYSTONE_INTEGRAL_AVX2 1
 #else
 #define KEYSTONE_INTEGRAL_AVX2 0

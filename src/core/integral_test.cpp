@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/cpu.hpp"
 #include "core/integral_row.hpp"
 
 namespace keystone {
@@ -189,18 +190,24 @@ TEST(IntegralImage, BoxSumsAreExactWhenTheTableWraps) {
   }
 }
 
-// Every variant of a table row, whichever the CPU picks, against the scalar loop:
+// Every variant of a table row, whichever the CPU picks, against the definition:
 // rows of every width up to 80 (whole steps of 16 pixels and remainders), of
-// saturated and random pixels, on random rows above (whose sums may wrap).
-TEST(IntegralImage, EveryRowVariantMatchesTheScalarRow) {
+// saturated and random pixels, on random rows above (whose sums may wrap), each
+// written into a row with a sentinel past its end.
+TEST(IntegralImage, EveryRowVariantMatchesTheDefinition) {
   using Row = void (*)(const Gray8*, const std::uint32_t*, std::uint32_t*, int);
   std::vector<std::pair<const char*, Row>> variants = {{"integral_sum_row", integral_sum_row}};
 #if defined(__SSE2__)
   variants.emplace_back("sse2", detail::integral_sum_row_sse2);
 #endif
 #if KEYSTONE_INTEGRAL_AVX2
-  if (__builtin_cpu_supports("avx2")) variants.emplace_back("avx2", detail::integral_sum_row_avx2);
+  if (cpu_has_avx2()) {
+    variants.emplace_back("avx2", detail::integral_sum_row_avx2);
+  } else {
+    GTEST_LOG_(INFO) << "this CPU has no AVX2: its row is not checked";
+  }
 #endif
+  constexpr std::uint32_t kSentinel = 0xdeadbeef;
   std::mt19937 rng(1601);
   std::uniform_int_distribution<int> level(0, 255);
   std::uniform_int_distribution<std::uint32_t> table_value;
@@ -210,11 +217,15 @@ TEST(IntegralImage, EveryRowVariantMatchesTheScalarRow) {
       for (Gray8& v : src) v = saturated ? Gray8{255} : static_cast<Gray8>(level(rng));
       std::vector<std::uint32_t> above(static_cast<std::size_t>(w) + 1);
       for (std::uint32_t& v : above) v = table_value(rng);
-      std::vector<std::uint32_t> expected(above.size());
+      std::vector<std::uint32_t> expected(above.size() + 1, kSentinel);
+      std::uint32_t row_sum = 0;
       expected[0] = 0;
-      detail::integral_sum_row_scalar(src.data(), above.data(), expected.data(), 0, 0, w);
+      for (int x = 0; x < w; ++x) {
+        row_sum += src[static_cast<std::size_t>(x)];
+        expected[static_cast<std::size_t>(x) + 1] = above[static_cast<std::size_t>(x) + 1] + row_sum;
+      }
       for (const auto& [name, row] : variants) {
-        std::vector<std::uint32_t> out(above.size(), 12345u);
+        std::vector<std::uint32_t> out(above.size() + 1, kSentinel);
         row(src.data(), above.data(), out.data(), w);
         ASSERT_EQ(out, expected) << name << ", width " << w << (saturated ? ", saturated" : ", random");
       }

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <vector>
 
+#include "core/cpu.hpp"
 #include "faces/first_stage.hpp"
 #include "faces/resize.hpp"
 #include "faces/tables.hpp"
@@ -124,11 +125,6 @@ inline float feature_value(const FlatNode& n, const std::uint32_t* window) {
   float value = n.weight[0] * box(0) + n.weight[1] * box(1);
   if (n.weight[2] != 0.f) value += n.weight[2] * box(2);
   return value;
-}
-
-bool have_avx2() {
-  static const bool supported = __builtin_cpu_supports("avx2");
-  return supported;
 }
 
 }  // namespace
@@ -282,7 +278,7 @@ void FaceDetector::Scan::row_norms(int row) {
 void FaceDetector::Scan::row_first_stage(const HaarCascade& c, int row) {
   const ScaleLayout& s = layout;
   const std::uint32_t* row_tables = tables.data() + static_cast<std::size_t>(row) * s.step * s.stride;
-  if (have_avx2()) {
+  if (cpu_has_avx2()) {
     faces::first_stage_avx2(flat, row_tables, norm.data(), s.columns, passes_first.data());
     return;
   }
@@ -351,7 +347,7 @@ void FaceDetector::Scan::scan_rows(const HaarCascade& c) {
       for (int k = 0; k < kLanes; ++k) alive |= continues[static_cast<std::size_t>(block + k)] << k;
       if (alive == 0) continue;
       int stage = 1;
-      if (have_avx2())
+      if (cpu_has_avx2())
         alive = faces::later_stages_avx2(flat, row_tables + block, norm.data() + block, alive, kScatteredLanes, stage);
       for (int k = 0; k < kLanes; ++k) {
         if (((alive >> k) & 1) == 0) continue;
@@ -365,7 +361,7 @@ void FaceDetector::Scan::scan_rows(const HaarCascade& c) {
   for (int stage = 1; stage < stage_count; ++stage) {
     std::vector<faces::Window>& waiting = pending[static_cast<std::size_t>(stage)];
     int kept = 0;
-    if (have_avx2()) {
+    if (cpu_has_avx2()) {
       kept = faces::stage_of_windows_avx2(flat, stage, tables.data(), waiting.data(), static_cast<int>(waiting.size()));
     } else {
       for (const faces::Window& w : waiting) {

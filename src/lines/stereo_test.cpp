@@ -94,7 +94,8 @@ LineStereoParams test_params() {
 
 TEST(LineStereo, MatchesSlantedStripesOfTwoSurfacesAtTheirDisparities) {
   const Scene s = render(0);
-  const LineStereoResult r = line_stereo(s.left, s.right, test_params());
+  const LineStereoParams p = test_params();
+  const LineStereoResult r = line_stereo(s.left, s.right, p);
   EXPECT_NEAR(r.offset.dy, 0, 0.25);
   EXPECT_NEAR(r.offset.slope, 0, 0.002);
   ASSERT_GE(r.matches.size(), 20u);
@@ -108,7 +109,7 @@ TEST(LineStereo, MatchesSlantedStripesOfTwoSurfacesAtTheirDisparities) {
       return std::abs(d - s.truth(static_cast<int>(std::lround(mid_x)) + dx, static_cast<int>(mid_y))) <= 1;
     };
     right_disparity += near(-2) || near(0) || near(2) ? 1 : 0;
-    EXPECT_GT(m.votes, 1);
+    EXPECT_GE(m.votes, p.min_votes);
     EXPECT_GT(m.confidence, 0);
     EXPECT_LE(m.confidence, 1);
     EXPECT_LE(m.left_top.y, m.left_bottom.y);
