@@ -8,6 +8,7 @@
 #include <memory>
 #include <span>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "keystone/error.hpp"
@@ -221,9 +222,9 @@ constexpr int kBlock = 64;
 // for any width.
 constexpr std::int64_t blocks_in(int width) { return (std::int64_t{width} + kBlock - 1) / kBlock; }
 
-// Region growing starts from the strongest thinned pixels: they are counted by
-// quarter gray levels of magnitude, strongest first, while they are listed. The Haar
-// features are mean differences of 8-bit levels, so no magnitude exceeds 255 sqrt(2).
+// Region growing starts from the strongest thinned pixels, sorted by quarter gray
+// levels of magnitude. The Haar features are mean differences of 8-bit levels, so no
+// magnitude exceeds 255 sqrt(2).
 constexpr int kStrengthBins = static_cast<int>(255 * std::numbers::sqrt2 * 4) + 2;
 int strength_bin(float magnitude) {
   return std::clamp(kStrengthBins - 1 - static_cast<int>(magnitude * 4), 0, kStrengthBins - 1);
@@ -241,7 +242,6 @@ struct RidgeMap {
   // region growing finds a neighbour's number from the neighbour's offset alone, a
   // constant away from the pixel's, without multiplying by the row.
   Image<std::uint8_t> rank;
-  std::vector<std::int32_t> bin_count = std::vector<std::int32_t>(kStrengthBins, 0);  // by strength_bin()
 
   // The number of the thinned pixel at `offset` in `rank`, whose cell is `cell`.
   std::int32_t number(std::uint32_t offset, std::uint8_t cell) const { return block_first[offset / kBlock] + cell - 1; }
@@ -278,7 +278,6 @@ void list_ridge_row(GradientRow g, const std::uint8_t* ridge, int y, RidgeMap& m
       rank[x] = static_cast<std::uint8_t>(cell);
       directions[n] = {g.gx[x] / m, g.gy[x] / m};
       features[n] = {x, m, g.gx[x], g.gy[x]};
-      ++map.bin_count[static_cast<std::size_t>(strength_bin(m))];
     }
   }
   map.count = n;
@@ -471,29 +470,35 @@ unsigned free_neighbours(const std::uint8_t* centre, int stride) {
                                (c[2] != 0) << 5 | (b[0] != 0) << 6 | (b[1] != 0) << 7 | (b[2] != 0) << 8);
 }
 
-// Stage 4: line-support regions grown from the strongest thinned pixels first, over
+// Stage 4: line-support regions grown from the strongest thinned pixels first (stripe
+// by stripe, see below), over
 // 8-connected thinned pixels whose gradient orientation stays within the tolerance
 // of the region's mean orientation. Orientations are compared as unit vectors
 // (dot product against cos(tolerance)), which needs no trigonometry per pixel.
 std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   const std::span<const RidgeFeatures> features(map.features.get(), static_cast<std::size_t>(map.count));
   const int stride = map.rank.width(), h = map.rank.height();
-  // Strongest first, by a counting sort on the magnitude in quarter levels; scan
-  // order within a bin keeps the result independent of any sort's tie-breaking.
-  std::vector<std::int32_t> start(kStrengthBins, 0);
-  for (std::size_t i = 1; i < start.size(); ++i) start[i] = start[i - 1] + map.bin_count[i - 1];
   struct Seed {
     int x, y;
   };
   const std::unique_ptr<Seed[]> seeds = std::make_unique_for_overwrite<Seed[]>(features.size());
-  // The numbers of row y run up to the first of row y + 1.
-  for (int y = 1, i = 0; y + 1 < h; ++y) {
-    const std::int32_t end = map.block_first[static_cast<std::size_t>((y + 1) * map.blocks_per_row)];
-    for (; i < end; ++i) {
-      const RidgeFeatures& f = features[static_cast<std::size_t>(i)];
-      seeds[start[static_cast<std::size_t>(strength_bin(f.magnitude))]++] = {f.x, y};
+  std::vector<std::int32_t> start(kStrengthBins);
+  // Seeds rows y0 .. y1 - 1 (thinned pixels first .. end - 1) strongest first, by a
+  // counting sort; scan order within a bin keeps the result independent of any
+  // sort's tie-breaking.
+  const auto sort_seeds = [&](int y0, int y1, std::size_t first, std::size_t end) {
+    std::fill(start.begin(), start.end(), 0);
+    for (std::size_t i = first; i < end; ++i) ++start[static_cast<std::size_t>(strength_bin(features[i].magnitude))];
+    auto next = static_cast<std::int32_t>(first);
+    for (std::int32_t& bin : start) next += std::exchange(bin, next);
+    for (int y = y0, i = static_cast<int>(first); y < y1; ++y) {
+      const std::int32_t row_end = map.block_first[static_cast<std::size_t>((y + 1) * map.blocks_per_row)];
+      for (; i < row_end; ++i) {
+        const RidgeFeatures& f = features[static_cast<std::size_t>(i)];
+        seeds[static_cast<std::size_t>(start[static_cast<std::size_t>(strength_bin(f.magnitude))]++)] = {f.x, y};
+      }
     }
-  }
+  };
   const double min_cos = std::cos(params.angle_tolerance);
   // Neighbour k of the 3x3 window (see free_neighbours): its offset in x and in y.
   constexpr int kDx[9] = {-1, 0, 1, -1, 0, 1, -1, 0, 1};
@@ -540,25 +545,37 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
     return std::span<const Pixel>(work, region_size);
   };
   std::vector<LineSegment> out;
-  // Most seeds were taken by a region grown from a stronger one, unpredictably: the
-  // seeds still free are picked a chunk at a time without branches, and of those
-  // only the few taken by a region grown within the chunk are skipped.
+  // Strongest first within each stripe of kSeedStripe rows, the stripes from the top:
+  // a stripe's seeds, and most of the pixels its regions take, stay in cache, where
+  // strongest first over the whole image jumps about it (5 % of the extraction at
+  // 640x480). A line is still grown from its strongest pixel in the first stripe it
+  // reaches. Most seeds were taken by a region grown from a stronger one,
+  // unpredictably: the seeds still free are picked a chunk at a time without
+  // branches, and of those only the few taken by a region grown within the chunk are
+  // skipped.
+  constexpr int kSeedStripe = 64;
   constexpr std::size_t kChunk = 64;
   std::size_t free_seeds[kChunk];
-  for (std::size_t chunk = 0; chunk < features.size(); chunk += kChunk) {
-    std::size_t count = 0;
-    for (std::size_t i = chunk; i < std::min(chunk + kChunk, features.size()); ++i) {
-      free_seeds[count] = i;
-      count += rank[seeds[i].y * stride + seeds[i].x] != 0;
-    }
-    for (std::size_t j = 0; j < count; ++j) {
-      const Seed seed = seeds[free_seeds[j]];
-      const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
-      if (rank[seed_offset] == 0) continue;
-      const std::span<const Pixel> region = grow(seed, seed_offset);
-      if (!may_reach(region, params.min_length)) continue;
-      const Fit f = fit_line(region, features);
-      if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);
+  for (int y0 = 1; y0 + 1 < h; y0 += kSeedStripe) {
+    const int y1 = std::min(y0 + kSeedStripe, h - 1);
+    const auto first = static_cast<std::size_t>(map.block_first[static_cast<std::size_t>(y0 * map.blocks_per_row)]);
+    const auto end = static_cast<std::size_t>(map.block_first[static_cast<std::size_t>(y1 * map.blocks_per_row)]);
+    sort_seeds(y0, y1, first, end);
+    for (std::size_t chunk = first; chunk < end; chunk += kChunk) {
+      std::size_t count = 0;
+      for (std::size_t i = chunk; i < std::min(chunk + kChunk, end); ++i) {
+        free_seeds[count] = i;
+        count += rank[seeds[i].y * stride + seeds[i].x] != 0;
+      }
+      for (std::size_t j = 0; j < count; ++j) {
+        const Seed seed = seeds[free_seeds[j]];
+        const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
+        if (rank[seed_offset] == 0) continue;
+        const std::span<const Pixel> region = grow(seed, seed_offset);
+        if (!may_reach(region, params.min_length)) continue;
+        const Fit f = fit_line(region, features);
+        if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);
+      }
     }
   }
   return out;

@@ -205,10 +205,10 @@ TEST(ExtractLines, RefusesImagesTooLargeToNumberTheirPixels) {
 
 // The left Aloe view (Debian package opencv-doc) halved to 641x555. The figures were
 // recorded when thinned pixels whose agreeing neighbours and theirs are fewer than
-// three were first dropped, regions first grown breadth first, seeds first binned by
-// absolute strength, the cleanup's ties first ordered by end point and lines pointing
-// left first given pi rather than -pi; speed work that keeps every operation that
-// decides or rounds keeps them to the last bit.
+// three were first dropped, regions first grown breadth first, seeds first sorted by
+// absolute strength within stripes of 64 rows, the cleanup's ties first ordered by
+// end point and lines pointing left first given pi rather than -pi; speed work that
+// keeps every operation that decides or rounds keeps them to the last bit.
 TEST(ExtractLines, AloeOutputIsPinned) {
   const std::filesystem::path path = "/usr/share/doc/opencv-doc/examples/data/aloeL.jpg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is missing (Debian package opencv-doc)";
@@ -216,21 +216,21 @@ TEST(ExtractLines, AloeOutputIsPinned) {
   ASSERT_EQ(image.width(), 641);
   ASSERT_EQ(image.height(), 555);
   const std::vector<LineSegment> segments = extract_lines(image).segments;
-  ASSERT_EQ(segments.size(), 711u);
+  ASSERT_EQ(segments.size(), 708u);
   long support = 0;
   double length = 0, strength = 0;
   for (const LineSegment& s : segments) support += s.support, length += s.length, strength += s.strength;
-  EXPECT_EQ(support, 13075);
-  EXPECT_NEAR(length, 11700.3496758288, 1e-6);
-  EXPECT_NEAR(strength, 27560.6450916902, 1e-6);
+  EXPECT_EQ(support, 13013);
+  EXPECT_NEAR(length, 11646.2644739737, 1e-6);
+  EXPECT_NEAR(strength, 27400.5296517923, 1e-6);
   struct Pinned {
     std::size_t index;
     double x1, y1, x2, y2;
     int support;
   };
   for (const Pinned& p : {Pinned{0, 465.998743, 447.543646, 412.999026, 447.421091, 54},
-                          Pinned{357, 553.779256, 53.066361, 567.933743, 49.719764, 17},
-                          Pinned{710, 616.000000, 518.000000, 601.000000, 518.000000, 16}}) {
+                          Pinned{354, 390.955759, 84.815642, 400.865064, 82.437699, 11},
+                          Pinned{707, 616.000000, 518.000000, 601.000000, 518.000000, 16}}) {
     const LineSegment& s = segments[p.index];
     EXPECT_NEAR(s.p1.x, p.x1, 1e-6) << p.index;
     EXPECT_NEAR(s.p1.y, p.y1, 1e-6) << p.index;
