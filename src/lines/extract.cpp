@@ -222,9 +222,9 @@ constexpr int kBlock = 64;
 // for any width.
 constexpr std::int64_t blocks_in(int width) { return (std::int64_t{width} + kBlock - 1) / kBlock; }
 
-// Region growing starts from the strongest thinned pixels, sorted by quarter gray
-// levels of magnitude. The Haar features are mean differences of 8-bit levels, so no
-// magnitude exceeds 255 sqrt(2).
+// Region growing starts from the strongest thinned pixels of each stripe of rows
+// (see segment()), sorted by quarter gray levels of magnitude. The Haar features are
+// mean differences of 8-bit levels, so no magnitude exceeds 255 sqrt(2).
 constexpr int kStrengthBins = static_cast<int>(255 * std::numbers::sqrt2 * 4) + 2;
 int strength_bin(float magnitude) {
   return std::clamp(kStrengthBins - 1 - static_cast<int>(magnitude * 4), 0, kStrengthBins - 1);
@@ -471,10 +471,10 @@ unsigned free_neighbours(const std::uint8_t* centre, int stride) {
 }
 
 // Stage 4: line-support regions grown from the strongest thinned pixels first (stripe
-// by stripe, see below), over
-// 8-connected thinned pixels whose gradient orientation stays within the tolerance
-// of the region's mean orientation. Orientations are compared as unit vectors
-// (dot product against cos(tolerance)), which needs no trigonometry per pixel.
+// by stripe, see below), over 8-connected thinned pixels whose gradient orientation
+// stays within the tolerance of the region's mean orientation. Orientations are
+// compared as unit vectors (dot product against cos(tolerance)), which needs no
+// trigonometry per pixel.
 std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   const std::span<const RidgeFeatures> features(map.features.get(), static_cast<std::size_t>(map.count));
   const int stride = map.rank.width(), h = map.rank.height();
@@ -482,10 +482,10 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
     int x, y;
   };
   const std::unique_ptr<Seed[]> seeds = std::make_unique_for_overwrite<Seed[]>(features.size());
-  std::vector<std::int32_t> start(kStrengthBins);
-  // Seeds rows y0 .. y1 - 1 (thinned pixels first .. end - 1) strongest first, by a
-  // counting sort; scan order within a bin keeps the result independent of any
-  // sort's tie-breaking.
+  std::vector<std::int32_t> start(kStrengthBins);  // per bin: a count, then the next place
+  // Sorts the thinned pixels of rows y0 .. y1 - 1 (numbers first .. end - 1) into
+  // seeds[first, end), strongest first, by counting; scan order within a bin keeps
+  // the result independent of any sort's tie-breaking.
   const auto sort_seeds = [&](int y0, int y1, std::size_t first, std::size_t end) {
     std::fill(start.begin(), start.end(), 0);
     for (std::size_t i = first; i < end; ++i) ++start[static_cast<std::size_t>(strength_bin(features[i].magnitude))];
@@ -548,11 +548,11 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // Strongest first within each stripe of kSeedStripe rows, the stripes from the top:
   // a stripe's seeds, and most of the pixels its regions take, stay in cache, where
   // strongest first over the whole image jumps about it (5 % of the extraction at
-  // 640x480). A line is still grown from its strongest pixel in the first stripe it
-  // reaches. Most seeds were taken by a region grown from a stronger one,
-  // unpredictably: the seeds still free are picked a chunk at a time without
-  // branches, and of those only the few taken by a region grown within the chunk are
-  // skipped.
+  // 640x480). A line crossing stripes is grown from its strongest free pixel in the
+  // topmost stripe it crosses, not from its strongest overall. Most seeds were taken
+  // by a region grown from a stronger one, unpredictably: the seeds still free are
+  // picked a chunk at a time without branches, and of those only the few taken by a
+  // region grown within the chunk are skipped.
   constexpr int kSeedStripe = 64;
   constexpr std::size_t kChunk = 64;
   std::size_t free_seeds[kChunk];

@@ -142,6 +142,42 @@ TEST(ExtractLines, ThreePixelsMakeASegmentOnlyWhereMinLengthAllowsIt) {
   EXPECT_EQ(three_pixel_segments(5), 0);
 }
 
+// Seeds are sorted stripe by stripe of 64 rows: an edge through three stripes (rows 1
+// to 64, 65 to 128 and the one-row stripe 129) whose contrast peaks in the middle one
+// is still one segment from top to bottom, grown from the first stripe; and an edge
+// within each stripe alone is found in each.
+TEST(ExtractLines, AnEdgeAcrossSeedStripesIsOneSegment) {
+  Image<Gray8> image(40, 131, 50);
+  for (int y = 0; y < image.height(); ++y) {
+    const int bright = 120 + 100 * (65 - std::abs(y - 65)) / 65;
+    for (int x = 20; x < image.width(); ++x) image(x, y) = static_cast<Gray8>(bright);
+  }
+  const std::vector<LineSegment> segments = extract_lines(image).segments;
+  ASSERT_EQ(segments.size(), 1u);
+  const LineSegment& s = segments[0];
+  EXPECT_LE(std::min(s.p1.y, s.p2.y), 2.0);
+  EXPECT_GE(std::max(s.p1.y, s.p2.y), 128.0);
+  EXPECT_NEAR(s.p1.x, 19.5, 0.5);
+  EXPECT_NEAR(s.p2.x, 19.5, 0.5);
+  // An edge within each of the first two stripes alone: each stripe gives its own.
+  Image<Gray8> two(40, 131, 50);
+  for (int y = 10; y < 50; ++y) {
+    for (int x = 10; x < two.width(); ++x) two(x, y) = 200;
+  }
+  for (int y = 80; y < 120; ++y) {
+    for (int x = 30; x < two.width(); ++x) two(x, y) = 200;
+  }
+  std::vector<LineSegment> vertical;
+  for (const LineSegment& v : extract_lines(two).segments) {
+    if (std::abs(v.p1.x - v.p2.x) < 1) vertical.push_back(v);
+  }
+  ASSERT_EQ(vertical.size(), 2u);
+  std::sort(vertical.begin(), vertical.end(),
+            [](const LineSegment& a, const LineSegment& b) { return a.p1.x < b.p1.x; });
+  EXPECT_NEAR(vertical[0].p1.x, 9.5, 0.5);
+  EXPECT_NEAR(vertical[1].p1.x, 29.5, 0.5);
+}
+
 TEST(ExtractLines, TimesEveryStage) {
   const LineTiming t = extract_lines(square_image()).timing;
   for (const double ms : {t.integral, t.gradients, t.thinning, t.segmentation, t.cleanup}) {
