@@ -245,6 +245,9 @@ struct RidgeMap {
 
   // The number of the thinned pixel at `offset` in `rank`, whose cell is `cell`.
   std::int32_t number(std::uint32_t offset, std::uint8_t cell) const { return block_first[offset / kBlock] + cell - 1; }
+  // The number of the first thinned pixel of row y: those of row y run up to the
+  // first of row y + 1.
+  std::int32_t first_of_row(int y) const { return block_first[static_cast<std::size_t>(y * blocks_per_row)]; }
 };
 
 // Bit i set where flags[i] (0 or 1) is 1, for the kBlock flags from `flags`.
@@ -483,21 +486,23 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   };
   const std::unique_ptr<Seed[]> seeds = std::make_unique_for_overwrite<Seed[]>(features.size());
   std::vector<std::int32_t> start(kStrengthBins);  // per bin: a count, then the next place
-  // Sorts the thinned pixels of rows y0 .. y1 - 1 (numbers first .. end - 1) into
-  // seeds[first, end), strongest first, by counting; scan order within a bin keeps
-  // the result independent of any sort's tie-breaking.
-  const auto sort_seeds = [&](int y0, int y1, std::size_t first, std::size_t end) {
+  // Sorts the thinned pixels of rows y0 .. y1 - 1 into seeds[first, end), where
+  // first .. end - 1 are their numbers, strongest first, by counting; scan order
+  // within a bin keeps the result independent of any sort's tie-breaking.
+  const auto sort_seeds = [&](int y0, int y1) {
+    const auto first = static_cast<std::size_t>(map.first_of_row(y0));
+    const auto end = static_cast<std::size_t>(map.first_of_row(y1));
     std::fill(start.begin(), start.end(), 0);
     for (std::size_t i = first; i < end; ++i) ++start[static_cast<std::size_t>(strength_bin(features[i].magnitude))];
     auto next = static_cast<std::int32_t>(first);
     for (std::int32_t& bin : start) next += std::exchange(bin, next);
     for (int y = y0, i = static_cast<int>(first); y < y1; ++y) {
-      const std::int32_t row_end = map.block_first[static_cast<std::size_t>((y + 1) * map.blocks_per_row)];
-      for (; i < row_end; ++i) {
+      for (const std::int32_t row_end = map.first_of_row(y + 1); i < row_end; ++i) {
         const RidgeFeatures& f = features[static_cast<std::size_t>(i)];
         seeds[static_cast<std::size_t>(start[static_cast<std::size_t>(strength_bin(f.magnitude))]++)] = {f.x, y};
       }
     }
+    return std::pair{first, end};
   };
   const double min_cos = std::cos(params.angle_tolerance);
   // Neighbour k of the 3x3 window (see free_neighbours): its offset in x and in y.
@@ -557,10 +562,7 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   constexpr std::size_t kChunk = 64;
   std::size_t free_seeds[kChunk];
   for (int y0 = 1; y0 + 1 < h; y0 += kSeedStripe) {
-    const int y1 = std::min(y0 + kSeedStripe, h - 1);
-    const auto first = static_cast<std::size_t>(map.block_first[static_cast<std::size_t>(y0 * map.blocks_per_row)]);
-    const auto end = static_cast<std::size_t>(map.block_first[static_cast<std::size_t>(y1 * map.blocks_per_row)]);
-    sort_seeds(y0, y1, first, end);
+    const auto [first, end] = sort_seeds(y0, std::min(y0 + kSeedStripe, h - 1));
     for (std::size_t chunk = first; chunk < end; chunk += kChunk) {
       std::size_t count = 0;
       for (std::size_t i = chunk; i < std::min(chunk + kChunk, end); ++i) {
