@@ -7,6 +7,10 @@
 #include <span>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include "keystone/draw.hpp"
 #include "keystone/error.hpp"
 #include "keystone/integral.hpp"
@@ -44,22 +48,30 @@ void LineStereoParams::validate() const {
 
 namespace {
 
+// The sum of the n pixels from p.
+std::uint64_t pixel_sum(const Gray8* p, int n) {
+  std::uint64_t sum = 0;
+  int x = 0;
+#if defined(__SSE2__)
+  // Sixteen pixels an instruction, their absolute differences from zero summed into
+  // two 64-bit lanes: a quarter of the instructions of widening them to add.
+  const __m128i zero = _mm_setzero_si128();
+  __m128i lanes = zero;
+  for (; x + 16 <= n; x += 16) {
+    lanes = _mm_add_epi64(lanes, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + x)), zero));
+  }
+  std::uint64_t halves[2];
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(halves), lanes);
+  sum = halves[0] + halves[1];
+#endif
+  for (; x < n; ++x) sum += p[x];
+  return sum;
+}
+
 // The sums of each row's pixels over the columns [x0, x1).
 std::vector<std::uint64_t> row_sums(ImageView<const Gray8> image, int x0, int x1) {
   std::vector<std::uint64_t> sums(static_cast<std::size_t>(image.height()));
-  for (int y = 0; y < image.height(); ++y) {
-    const Gray8* p = image.row(y);
-    std::uint64_t sum = 0;
-    // Summed in 32 bits, twice the vector lanes of 64, over runs of up to 2^24
-    // columns, whose sums fit.
-    for (int x = x0; x < x1;) {
-      const int end = x1 - x > (1 << 24) ? x + (1 << 24) : x1;
-      std::uint32_t run = 0;
-      for (; x < end; ++x) run += p[x];
-      sum += run;
-    }
-    sums[static_cast<std::size_t>(y)] = sum;
-  }
+  for (int y = 0; y < image.height(); ++y) sums[static_cast<std::size_t>(y)] = pixel_sum(image.row(y) + x0, x1 - x0);
   return sums;
 }
 
