@@ -7,16 +7,13 @@
 #include <span>
 #include <vector>
 
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-
 #include "keystone/draw.hpp"
 #include "keystone/error.hpp"
 #include "keystone/integral.hpp"
 #include "keystone/line_stereo.hpp"
 #include "keystone/timing.hpp"
 #include "core/float_bounds.hpp"
+#include "core/pixel_sum.hpp"
 #include "core/row_loop.hpp"
 #include "core/row_ring.hpp"
 
@@ -47,26 +44,6 @@ void LineStereoParams::validate() const {
 }
 
 namespace {
-
-// The sum of the n pixels from p.
-std::uint64_t pixel_sum(const Gray8* p, int n) {
-  std::uint64_t sum = 0;
-  int x = 0;
-#if defined(__SSE2__)
-  // Sixteen pixels an instruction, their absolute differences from zero summed into
-  // two 64-bit lanes: a quarter of the instructions of widening them to add.
-  const __m128i zero = _mm_setzero_si128();
-  __m128i lanes = zero;
-  for (; x + 16 <= n; x += 16) {
-    lanes = _mm_add_epi64(lanes, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + x)), zero));
-  }
-  std::uint64_t halves[2];
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(halves), lanes);
-  sum = halves[0] + halves[1];
-#endif
-  for (; x < n; ++x) sum += p[x];
-  return sum;
-}
 
 // The sums of each row's pixels over the columns [x0, x1).
 std::vector<std::uint64_t> row_sums(ImageView<const Gray8> image, int x0, int x1) {
