@@ -41,6 +41,14 @@ namespace {
 // (save the integral image, when the caller keeps it).
 constexpr int kBand = 16;
 
+// The row loops of stage 3 run over columns 1 to row_end(w) - 1, whole chunks of 64
+// pixels, which every clone's vectors divide: no row ends in a scalar remainder,
+// which took nearly half the time of the byte loops. The rings' rows are padded with
+// zeros up to column row_end(w), and every stage maps zeros to zeros, so columns
+// w - 1 on stay zero: no pixel there is thinned or agrees with any.
+constexpr int kRowChunk = 64;
+int row_end(int w) { return 1 + (w - 2 + kRowChunk - 1) / kRowChunk * kRowChunk; }
+
 struct GradientRow {
   float *gx, *gy, *magnitude;  // gray levels: mean of one box minus mean of the other
 };
@@ -82,12 +90,12 @@ void clear_columns(GradientRow g, int from, int to) {
 // degrees; strict on one side so that a plateau two pixels wide keeps one), and
 // where |gx| >= min_sin m, its edge at least min_edge_angle off horizontal. A pixel
 // that stays keeps its gradient in `kept`, one that does not gets zeros. Branch-free,
-// so that it vectorises. Columns 0 and w - 1 are left alone.
+// so that it vectorises. Columns 1 to end - 1 (see row_end()).
 KEYSTONE_ROW_LOOP void thin_row(const float* __restrict gx, const float* __restrict gy, const float* __restrict m,
                                 const float* __restrict above, const float* __restrict below, float threshold,
-                                float min_sin, int w, float* __restrict kept_gx, float* __restrict kept_gy,
+                                float min_sin, int end, float* __restrict kept_gx, float* __restrict kept_gy,
                                 float* __restrict kept_m) {
-  for (int x = 1; x + 1 < w; ++x) {
+  for (int x = 1; x < end; ++x) {
     const float ax = std::abs(gx[x]), ay = std::abs(gy[x]);
     const bool horizontal = ay * 128 <= ax * 53;  // within 22.5 degrees of horizontal
     const bool vertical = ax * 128 <= ay * 53;    // within 22.5 degrees of vertical
@@ -117,7 +125,7 @@ KEYSTONE_ROW_LOOP void thin_row(const float* __restrict gx, const float* __restr
 // other four neighbours' bits are these of the neighbours (neighbours_row()), and
 // each pair is compared once. Compared as cos(angle) m m' < g . g', which no pixel
 // without a gradient passes. Branch-free, so that it vectorises.
-KEYSTONE_ROW_LOOP void agree_forward_row(GradientRow row, GradientRow below, float min_cos, int w,
+KEYSTONE_ROW_LOOP void agree_forward_row(GradientRow row, GradientRow below, float min_cos, int end,
                                          std::uint8_t* __restrict forward) {
   const float* __restrict cx = row.gx;
   const float* __restrict cy = row.gy;
@@ -125,7 +133,7 @@ KEYSTONE_ROW_LOOP void agree_forward_row(GradientRow row, GradientRow below, flo
   const float* __restrict bx = below.gx;
   const float* __restrict by = below.gy;
   const float* __restrict bm = below.magnitude;
-  for (int x = 1; x + 1 < w; ++x) {
+  for (int x = 1; x < end; ++x) {
     const float gx = cx[x], gy = cy[x], limit = min_cos * cm[x];
     // Bit k where the neighbour agrees: a comparison's mask and a constant vectorise
     // into one AND, a shift of its 0 or 1 would not.
@@ -141,9 +149,9 @@ KEYSTONE_ROW_LOOP void agree_forward_row(GradientRow row, GradientRow below, flo
 // k = 0, 1, 2 above from the left, 3 and 4 left and right, 5, 6, 7 below; `count`
 // counts them.
 KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_above,
-                                      const std::uint8_t* __restrict forward, int w,
+                                      const std::uint8_t* __restrict forward, int end,
                                       std::uint8_t* __restrict agreeing, std::uint8_t* __restrict count) {
-  for (int x = 1; x + 1 < w; ++x) {
+  for (int x = 1; x < end; ++x) {
     const auto bits = static_cast<std::uint8_t>(
         (forward_above[x - 1] & 8) >> 3 | (forward_above[x] & 4) >> 1 | (forward_above[x + 1] & 2) << 1 |
         (forward[x - 1] & 1) << 3 | forward[x] << 4);
@@ -160,8 +168,8 @@ KEYSTONE_ROW_LOOP void neighbours_row(const std::uint8_t* __restrict forward_abo
 // counts. Byte lanes (at most 8 + 8 x 8).
 KEYSTONE_ROW_LOOP void reach_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict count_above,
                                  const std::uint8_t* __restrict count, const std::uint8_t* __restrict count_below,
-                                 int w, std::uint8_t* __restrict reach) {
-  for (int x = 1; x + 1 < w; ++x) {
+                                 int end, std::uint8_t* __restrict reach) {
+  for (int x = 1; x < end; ++x) {
     const std::uint8_t a = agreeing[x];
     // The count of the neighbour at bit k if this pixel agrees with it, else 0.
     const auto through = [a](int k, std::uint8_t neighbour_count) {
@@ -187,8 +195,8 @@ KEYSTONE_ROW_LOOP void reach_row(const std::uint8_t* __restrict agreeing, const 
 // pixels). Byte lanes.
 KEYSTONE_ROW_LOOP void keep_row(const std::uint8_t* __restrict agreeing, const std::uint8_t* __restrict reach_above,
                                 const std::uint8_t* __restrict reach, const std::uint8_t* __restrict reach_below,
-                                std::uint8_t min_reach, int w, std::uint8_t* __restrict ridge) {
-  for (int x = 1; x + 1 < w; ++x) {
+                                std::uint8_t min_reach, int end, std::uint8_t* __restrict ridge) {
+  for (int x = 1; x < end; ++x) {
     const std::uint8_t a = agreeing[x];
     // 1 where the neighbour at bit k agrees with this pixel and reaches min_reach.
     const auto through = [a, min_reach](int k, std::uint8_t neighbour_reach) {
@@ -304,35 +312,40 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   // below its last; thinning lags one row and needs one more row above it.
   RowRing<std::uint32_t> table =
       full_table ? RowRing<std::uint32_t>(*full_table) : RowRing<std::uint32_t>(kBand + 2 * s + 2, w + 1);
-  RowRing<float> gx(kBand + 2, w), gy(kBand + 2, w), magnitude(kBand + 2, w);
+  // Loops read a column past the last one they write.
+  const int columns_end = row_end(w), padded = columns_end + 1;
+  RowRing<float> gx(kBand + 2, padded), gy(kBand + 2, padded), magnitude(kBand + 2, padded);
   const auto gradient_row = [&](int y) { return GradientRow{gx.row(y), gy.row(y), magnitude.row(y)}; };
   // Comparing floats against it is comparing against min_gradient.
   const float threshold = smallest_float_not_below(params.min_gradient);
   // The thinned rows: row y is listed once row y + 3 is thinned.
-  RowRing<float> kept_gx(4, w), kept_gy(4, w), kept_magnitude(4, w);
+  RowRing<float> kept_gx(4, padded), kept_gy(4, padded), kept_magnitude(4, padded);
   const auto kept_row = [&](int y) { return GradientRow{kept_gx.row(y), kept_gy.row(y), kept_magnitude.row(y)}; };
   const float min_cos = static_cast<float>(std::cos(params.angle_tolerance));
   const auto min_sin = static_cast<float>(std::sin(params.min_edge_angle));
   // The forward agreement of row y waits for row y + 1, the reach of row y for the
-  // agreement of row y + 1, the pruning of row y for the reach of row y + 1. Columns
-  // 0 and w - 1 and rows 0 and h - 1 agree with nothing: zeros.
-  RowRing<std::uint8_t> forward(2, w), agreeing(3, w), agree_count(3, w), reach(3, w);
-  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(map.rank.width()), 0);
+  // agreement of row y + 1, the pruning of row y for the reach of row y + 1. Column
+  // 0, the columns from w - 1 on and rows 0 and h - 1 agree with nothing: zeros.
+  RowRing<std::uint8_t> forward(2, padded), agreeing(3, padded), agree_count(3, padded), reach(3, padded);
+  std::vector<std::uint8_t> ridge(static_cast<std::size_t>(std::max(map.rank.width(), padded)), 0);
   const std::uint8_t min_reach = params.min_length > 2 * std::numbers::sqrt2 ? 5 : 3;
   const auto keep_and_list = [&](int y) {
-    keep_row(agreeing.row(y), reach.row(y - 1), reach.row(y), reach.row(y + 1), min_reach, w, ridge.data());
+    keep_row(agreeing.row(y), reach.row(y - 1), reach.row(y), reach.row(y + 1), min_reach, columns_end,
+             ridge.data());
     list_ridge_row(kept_row(y), ridge.data(), y, map);
   };
   // Row y's reach, then row y - 1's pruning and listing.
   const auto reach_keep_and_list = [&](int y) {
-    reach_row(agreeing.row(y), agree_count.row(y - 1), agree_count.row(y), agree_count.row(y + 1), w, reach.row(y));
+    reach_row(agreeing.row(y), agree_count.row(y - 1), agree_count.row(y), agree_count.row(y + 1), columns_end,
+              reach.row(y));
     if (y >= 2) keep_and_list(y - 1);
   };
   // Once row y is thinned (or, y = h - 1, cleared): the agreement of row y - 1, the
   // reach of row y - 2, and the pruning and listing of row y - 3.
   const auto after_thinning = [&](int y) {
-    agree_forward_row(kept_row(y - 1), kept_row(y), min_cos, w, forward.row(y - 1));
-    neighbours_row(forward.row(y - 2), forward.row(y - 1), w, agreeing.row(y - 1), agree_count.row(y - 1));
+    agree_forward_row(kept_row(y - 1), kept_row(y), min_cos, columns_end, forward.row(y - 1));
+    neighbours_row(forward.row(y - 2), forward.row(y - 1), columns_end, agreeing.row(y - 1),
+                   agree_count.row(y - 1));
     if (y >= 3) reach_keep_and_list(y - 2);
   };
   std::fill(table.row(0), table.row(0) + w + 1, 0u);
@@ -358,7 +371,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     for (int y = std::max(first - 1, 1); y < std::min(end - 1, h - 1); ++y) {
       const GradientRow kept = kept_row(y);
       thin_row(gx.row(y), gy.row(y), magnitude.row(y), magnitude.row(y - 1), magnitude.row(y + 1), threshold, min_sin,
-               w, kept.gx, kept.gy, kept.magnitude);
+               columns_end, kept.gx, kept.gy, kept.magnitude);
       if (y >= 2) after_thinning(y);
     }
     timing.thinning += stage.lap_ms();
@@ -367,9 +380,9 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   clear_columns(kept_row(h - 1), 0, w);
   after_thinning(h - 1);
   // Row h - 1's count and reach slots still hold row h - 4's.
-  std::fill(agree_count.row(h - 1), agree_count.row(h - 1) + w, std::uint8_t{0});
+  std::fill(agree_count.row(h - 1), agree_count.row(h - 1) + padded, std::uint8_t{0});
   reach_keep_and_list(h - 2);
-  std::fill(reach.row(h - 1), reach.row(h - 1) + w, std::uint8_t{0});
+  std::fill(reach.row(h - 1), reach.row(h - 1) + padded, std::uint8_t{0});
   keep_and_list(h - 2);
   timing.thinning += stage.lap_ms();
   // Row h - 1 holds no thinned pixels: its blocks close the numbering.
