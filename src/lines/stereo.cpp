@@ -13,6 +13,7 @@
 #include "keystone/line_stereo.hpp"
 #include "keystone/timing.hpp"
 #include "core/float_bounds.hpp"
+#include "core/nearly_sorted.hpp"
 #include "core/pixel_sum.hpp"
 #include "core/row_loop.hpp"
 #include "core/row_ring.hpp"
@@ -243,7 +244,11 @@ class Describer {
       out.push_back(
           {i, x, static_cast<float>(sums_.box(west)) * norm, static_cast<float>(sums_.box(east)) * norm, l.angle});
     }
-    std::sort(out.begin(), out.end(), [](const Crossing& a, const Crossing& b) { return a.x < b.x; });
+    // Ties only where two segments cross the scanline at one point; band_members()
+    // lists the segments by x, so they come nearly sorted.
+    sort_nearly_sorted(std::span<Crossing>(out), [](const Crossing& a, const Crossing& b) {
+      return a.x < b.x || (a.x == b.x && a.segment < b.segment);
+    });
   }
 
  private:
@@ -291,7 +296,16 @@ BandMembers band_members(const std::vector<RowLine>& lines, int bands, int band_
   std::partial_sum(out.first.begin(), out.first.end(), out.first.begin());
   out.members.resize(static_cast<std::size_t>(out.first.back()));
   std::vector<int> next(out.first.begin(), out.first.end() - 1);
+  // Each band's segments listed by the x of their middles, so that its scanline's
+  // crossings come nearly sorted by x (Describer::crossings()).
+  std::vector<std::pair<double, int>> by_x;
+  by_x.reserve(lines.size());
   for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].usable) by_x.emplace_back(lines[i].x_at(0.5 * (lines[i].y_min + lines[i].y_max)), static_cast<int>(i));
+  }
+  std::sort(by_x.begin(), by_x.end());
+  for (const auto& [x, index] : by_x) {
+    const auto i = static_cast<std::size_t>(index);
     for (int k = spans[i].first; k <= spans[i].second; ++k) {
       out.members[static_cast<std::size_t>(next[static_cast<std::size_t>(k)]++)] = static_cast<int>(i);
     }
