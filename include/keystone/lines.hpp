@@ -4,7 +4,10 @@
 // The extraction runs the paper's five stages:
 //   1. integral image of the gray image,
 //   2. Haar gradient features: the difference of two adjacent boxes, horizontal
-//      and vertical, at a chosen scale, in eight look-ups each whatever the scale,
+//      and vertical, at a chosen scale, in eight look-ups each whatever the scale
+//      (at scale 1 each box is three pixels, summed from the pixels themselves, the
+//      same sums to the bit: stage 1 then runs only for a caller that keeps the
+//      table),
 //   3. gradient thinning: a pixel stays only where its gradient magnitude peaks
 //      across the edge; of those, only pixels in a group of four or more that
 //      agree in orientation with a neighbour go on (three where min_length is at
@@ -72,8 +75,9 @@ struct LineSegment {
 };
 
 // Stages 1 to 3 run band by band down the image; each figure sums a stage over the
-// bands. `thinning` includes the agreement test and listing the thinned pixels for
-// the segmentation.
+// bands. `integral` is about 0 where stage 1 does not run (scale 1, no table kept).
+// `thinning` includes the agreement test and listing the thinned pixels for the
+// segmentation.
 struct LineTiming {
   double integral = 0, gradients = 0, thinning = 0, segmentation = 0, cleanup = 0, total = 0;  // ms
 };

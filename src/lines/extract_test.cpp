@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <numbers>
+#include <random>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -186,6 +187,16 @@ TEST(ExtractLines, TimesEveryStage) {
   }
 }
 
+void expect_same_segments(const std::vector<LineSegment>& found, const std::vector<LineSegment>& expected) {
+  ASSERT_EQ(found.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const LineSegment &a = found[i], &b = expected[i];
+    EXPECT_EQ(std::tie(a.p1.x, a.p1.y, a.p2.x, a.p2.y, a.angle, a.length, a.strength, a.support),
+              std::tie(b.p1.x, b.p1.y, b.p2.x, b.p2.y, b.angle, b.length, b.strength, b.support))
+        << "segment " << i;
+  }
+}
+
 // The overload that keeps stage 1's table gives the same segments and the integral
 // image integral_sum() gives, refilling a table of the right size in place.
 TEST(ExtractLines, HandsBackItsIntegralImage) {
@@ -205,13 +216,35 @@ TEST(ExtractLines, HandsBackItsIntegralImage) {
     ASSERT_EQ(kept.height(), image.height());
     EXPECT_TRUE(std::equal(expected.table().data(), expected.table().data() + expected.table().size(),
                            kept.table().data()));
-    const std::vector<LineSegment> plain = extract_lines(image).segments;
-    ASSERT_EQ(lines.segments.size(), plain.size());
-    for (std::size_t i = 0; i < plain.size(); ++i) {
-      const LineSegment &a = lines.segments[i], &b = plain[i];
-      EXPECT_EQ(std::tie(a.p1.x, a.p1.y, a.p2.x, a.p2.y, a.angle, a.length, a.strength, a.support),
-                std::tie(b.p1.x, b.p1.y, b.p2.x, b.p2.y, b.angle, b.length, b.strength, b.support));
+    expect_same_segments(lines.segments, extract_lines(image).segments);
+  }
+}
+
+// At scale 1 the extraction sums the Haar boxes from the pixels, unless the caller
+// keeps the table, when it takes them from the table: on a textured picture of
+// overlapping rectangles and noise both give the same segments, to the bit.
+TEST(ExtractLines, ScaleOneBoxesFromThePixelsGiveTheTablesSegments) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> level(0, 255), noise(-6, 6), corner_x(-20, 220), corner_y(-20, 160), side(8, 90);
+  Image<Gray8> image(233, 157, 128);
+  for (int r = 0; r < 40; ++r) {
+    const int x0 = corner_x(rng), y0 = corner_y(rng), x1 = x0 + side(rng), y1 = y0 + side(rng);
+    const int v = level(rng);
+    for (int y = std::max(y0, 0); y < std::min(y1, image.height()); ++y) {
+      for (int x = std::max(x0, 0); x < std::min(x1, image.width()); ++x) image(x, y) = static_cast<Gray8>(v);
     }
+  }
+  for (int y = 0; y < image.height(); ++y) {
+    for (int x = 0; x < image.width(); ++x) image(x, y) = static_cast<Gray8>(std::clamp(image(x, y) + noise(rng), 0, 255));
+  }
+  LineParams stereo_like;
+  stereo_like.min_length = 5;
+  stereo_like.min_edge_angle = 10 * std::numbers::pi / 180;
+  for (const LineParams& p : {LineParams{}, stereo_like}) {
+    IntegralSum table;
+    const std::vector<LineSegment> from_table = extract_lines(image, p, table).segments;
+    ASSERT_GT(from_table.size(), 50u);
+    expect_same_segments(extract_lines(image, p).segments, from_table);
   }
 }
 
