@@ -490,14 +490,16 @@ Fit fit_line(std::span<const Pixel> region, std::span<const RidgeFeatures> featu
   return f;
 }
 
-// No fitted line is longer than the diagonal of its region's bounding box, so a
-// region whose diagonal falls short of min_length needs no fit (the margins cover
-// the fit's rounding). Nor is any longer than the path of steps of at most sqrt(2)
-// that joins its pixels (8-connected): a region of fewer than 1 + min_length /
-// sqrt(2) pixels needs no look at its box.
-bool may_reach(std::span<const Pixel> region, double min_length) {
-  const double steps = static_cast<double>(region.size() - 1);
-  if (steps * steps * 2 < min_length * min_length * (1 - 1e-9)) return false;
+// No fitted line is longer than the path of steps of at most sqrt(2) that joins its
+// region's pixels (8-connected): a region of fewer than 1 + min_length / sqrt(2)
+// pixels needs no fit (the margins here and below cover the fit's rounding).
+bool enough_pixels(std::size_t size, double min_length) {
+  const double steps = static_cast<double>(size - 1);
+  return steps * steps * 2 >= min_length * min_length * (1 - 1e-9);
+}
+
+// Nor is any longer than the diagonal of its region's bounding box.
+bool box_may_reach(std::span<const Pixel> region, double min_length) {
   int x0 = region[0].x, x1 = x0, y0 = region[0].y, y1 = y0;
   for (const Pixel p : region) {
     x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
@@ -554,20 +556,22 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   std::uint8_t* rank = map.rank.data();
   int neighbour_offset[9];
   for (int k = 0; k < 9; ++k) neighbour_offset[k] = kDy[k] * stride + kDx[k];
-  // The region being grown, in the order its pixels joined; it is also the queue of
-  // pixels whose neighbours are still to try (breadth first, as LSD grows). A line
-  // grown from within thus advances at both ends in turn, and each step reads a pixel
-  // that joined a step or more before, not the one that joined last.
-  // Left uninitialised: most regions are small.
+  // The regions of a chunk of seeds (below), one after the other, each in the order
+  // its pixels joined. A region's pixels are also the queue of pixels whose
+  // neighbours are still to try (breadth first, as LSD grows): a line grown from
+  // within thus advances at both ends in turn, and each step reads a pixel that
+  // joined a step or more before, not the one that joined last. Left uninitialised:
+  // a pixel joins one region at most.
   const std::unique_ptr<Pixel[]> work = std::make_unique_for_overwrite<Pixel[]>(features.size());
-  const auto grow = [&, work = work.get(), directions = map.directions.get()](const Seed seed,
-                                                                              std::uint32_t seed_offset) {
-    work[0] = {seed.x, seed.y, map.number(seed_offset, rank[seed_offset]), seed_offset};
+  // Grows the region of a free seed into `queue`; returns its size.
+  const auto grow = [&, directions = map.directions.get()](const Seed seed, std::uint32_t seed_offset,
+                                                           Pixel* queue) {
+    queue[0] = {seed.x, seed.y, map.number(seed_offset, rank[seed_offset]), seed_offset};
     rank[seed_offset] = 0;
     std::size_t region_size = 1;
     Point2 sum{0, 0};
     for (std::size_t next = 0; next < region_size; ++next) {
-      const Pixel p = work[next];
+      const Pixel p = queue[next];
       const RidgeDirection d = directions[static_cast<std::size_t>(p.index)];
       sum.x += d.ux, sum.y += d.uy;
       // Compared against the mean direction times its length: no division per pixel.
@@ -586,11 +590,11 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         // this test's arithmetic, where a join written without a branch made the
         // queue's end, and so the next pixel, depend on it (6 to 9 % of the stage).
         if (e.ux * sum.x + e.uy * sum.y < limit) continue;
-        work[region_size++] = {x, y, index, offset};
+        queue[region_size++] = {x, y, index, offset};
         cell = 0;
       }
     }
-    return std::span<const Pixel>(work, region_size);
+    return region_size;
   };
   std::vector<LineSegment> out;
   // Strongest first within each stripe of kSeedStripe rows, the stripes from the top:
@@ -601,9 +605,20 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
   // by a region grown from a stronger one, unpredictably: the seeds still free are
   // picked a chunk at a time without branches, and of those only the few taken by a
   // region grown within the chunk are skipped.
+  //
+  // A chunk's regions are grown one after the other into `work`; those with pixels
+  // enough to span min_length are listed without a branch (whether a region is that
+  // large is as unpredictable as the scene, and most are not) and fitted once the
+  // chunk is grown, in the order they grew, while their pixels are still in cache:
+  // the fits, each a long chain of divisions and roots, then follow one another
+  // (the segmentation 3 % faster than fitting each region as it was grown).
   constexpr int kSeedStripe = 64;
   constexpr std::size_t kChunk = 64;
   std::size_t free_seeds[kChunk];
+  struct Grown {
+    std::size_t first, size;  // in work
+  };
+  Grown listed[kChunk];
   for (int y0 = 1; y0 + 1 < h; y0 += kSeedStripe) {
     const auto [first, end] = sort_seeds(y0, std::min(y0 + kSeedStripe, h - 1));
     for (std::size_t chunk = first; chunk < end; chunk += kChunk) {
@@ -612,12 +627,19 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
         free_seeds[count] = i;
         count += rank[seeds[i].y * stride + seeds[i].x] != 0;
       }
+      std::size_t grown = 0, listed_count = 0;
       for (std::size_t j = 0; j < count; ++j) {
         const Seed seed = seeds[free_seeds[j]];
         const auto seed_offset = static_cast<std::uint32_t>(seed.y * stride + seed.x);
         if (rank[seed_offset] == 0) continue;
-        const std::span<const Pixel> region = grow(seed, seed_offset);
-        if (!may_reach(region, params.min_length)) continue;
+        const std::size_t size = grow(seed, seed_offset, work.get() + grown);
+        listed[listed_count] = {grown, size};
+        listed_count += enough_pixels(size, params.min_length);
+        grown += size;
+      }
+      for (std::size_t i = 0; i < listed_count; ++i) {
+        const std::span<const Pixel> region(work.get() + listed[i].first, listed[i].size);
+        if (!box_may_reach(region, params.min_length)) continue;
         const Fit f = fit_line(region, features);
         if (f.width <= params.max_width && f.segment.length >= params.min_length) out.push_back(f.segment);
       }
