@@ -296,15 +296,22 @@ BandMembers band_members(const std::vector<RowLine>& lines, int bands, int band_
   std::partial_sum(out.first.begin(), out.first.end(), out.first.begin());
   out.members.resize(static_cast<std::size_t>(out.first.back()));
   std::vector<int> next(out.first.begin(), out.first.end() - 1);
-  // Each band's segments listed by the x of their middles, so that its scanline's
-  // crossings come nearly sorted by x (Describer::crossings()).
-  std::vector<std::pair<double, int>> by_x;
-  by_x.reserve(lines.size());
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    if (lines[i].usable) by_x.emplace_back(lines[i].x_at(0.5 * (lines[i].y_min + lines[i].y_max)), static_cast<int>(i));
+  // Each band's segments listed by the column of their middles (a counting sort), so
+  // that its scanline's crossings come nearly sorted by x (Describer::crossings());
+  // their order decides nothing else.
+  const auto middle_column = [&](const RowLine& l) {
+    return static_cast<std::size_t>(std::clamp(l.x_at(0.5 * (l.y_min + l.y_max)), 0.0, width - 1.0));
+  };
+  std::vector<int> column_first(static_cast<std::size_t>(width) + 1, 0);
+  for (const RowLine& l : lines) {
+    if (l.usable) ++column_first[middle_column(l) + 1];
   }
-  std::sort(by_x.begin(), by_x.end());
-  for (const auto& [x, index] : by_x) {
+  std::partial_sum(column_first.begin(), column_first.end(), column_first.begin());
+  std::vector<int> by_x(static_cast<std::size_t>(column_first.back()));
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].usable) by_x[static_cast<std::size_t>(column_first[middle_column(lines[i])]++)] = static_cast<int>(i);
+  }
+  for (const int index : by_x) {
     const auto i = static_cast<std::size_t>(index);
     for (int k = spans[i].first; k <= spans[i].second; ++k) {
       out.members[static_cast<std::size_t>(next[static_cast<std::size_t>(k)]++)] = static_cast<int>(i);
