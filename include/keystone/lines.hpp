@@ -4,10 +4,10 @@
 // The extraction runs the paper's five stages:
 //   1. integral image of the gray image,
 //   2. Haar gradient features: the difference of two adjacent boxes, horizontal
-//      and vertical, at a chosen scale, in eight look-ups each whatever the scale
-//      (at scale 1 each box is three pixels, summed from the pixels themselves, the
-//      same sums to the bit: stage 1 then runs only for a caller that keeps the
-//      table),
+//      and vertical, at a chosen scale: above scale 1, eight table look-ups each
+//      whatever the scale; at scale 1 each box is three pixels, summed from the
+//      pixels themselves to the same sums, and stage 1 runs only for a caller that
+//      keeps the table,
 //   3. gradient thinning: a pixel stays only where its gradient magnitude peaks
 //      across the edge; of those, only pixels in a group of four or more that
 //      agree in orientation with a neighbour go on (three where min_length is at

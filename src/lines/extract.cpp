@@ -407,7 +407,7 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
     timing.thinning += stage.lap_ms();
   }
   // Rows 0 and h - 1 have no thinned pixels; row 0's slots were zero until row 4 was thinned.
-  clear_columns(kept_row(h - 1), 0, w);
+  clear_columns(kept_row(h - 1), 0, padded);
   after_thinning(h - 1);
   // Row h - 1's count and reach slots still hold row h - 4's.
   std::fill(agree_count.row(h - 1), agree_count.row(h - 1) + padded, std::uint8_t{0});
@@ -576,7 +576,8 @@ std::vector<LineSegment> segment(RidgeMap& map, const LineParams& params) {
       sum.x += d.ux, sum.y += d.uy;
       // Compared against the mean direction times its length: no division per pixel.
       const double limit = min_cos * std::sqrt(sum.x * sum.x + sum.y * sum.y);
-      // Thinned pixels keep a one-pixel margin (see thin_row()), so neighbours are inside.
+      // No pixel of column 0 or w - 1 or of row 0 or h - 1 is thinned (row_end()), so
+      // neighbours are inside.
       for (unsigned mask = free_neighbours(rank + p.offset, stride); mask != 0; mask &= mask - 1) {
         const int k = std::countr_zero(mask);
         const int x = p.x + kDx[k], y = p.y + kDy[k];

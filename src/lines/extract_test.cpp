@@ -235,7 +235,9 @@ TEST(ExtractLines, ScaleOneBoxesFromThePixelsGiveTheTablesSegments) {
     }
   }
   for (int y = 0; y < image.height(); ++y) {
-    for (int x = 0; x < image.width(); ++x) image(x, y) = static_cast<Gray8>(std::clamp(image(x, y) + noise(rng), 0, 255));
+    for (int x = 0; x < image.width(); ++x) {
+      image(x, y) = static_cast<Gray8>(std::clamp(image(x, y) + noise(rng), 0, 255));
+    }
   }
   LineParams stereo_like;
   stereo_like.min_length = 5;

@@ -267,8 +267,8 @@ class Describer {
   IntegralRows sums_;
 };
 
-// The segments that may cross each band's scanline, listed once per band, in
-// segment order: band k's are members[first[k]] .. members[first[k + 1] - 1]. A
+// The segments that may cross each band's scanline, listed once per band, by the
+// column of their middles: band k's are members[first[k]] .. members[first[k + 1] - 1]. A
 // view offset by o sees scanline k (left row k band_height + band_height / 2) at
 // that row minus o(x), somewhere between the offset's extremes across the width.
 struct BandMembers {
