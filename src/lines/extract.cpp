@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <span>
 #include <tuple>
 #include <utility>
@@ -335,13 +336,18 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
   map.features = std::make_unique_for_overwrite<RidgeFeatures[]>(pixels);
   // The band's gradient rows need table rows from s above its first row to s + 1
   // below its last; thinning lags one row and needs one more row above it.
-  RowRing<std::uint32_t> table =
-      full_table ? RowRing<std::uint32_t>(*full_table) : RowRing<std::uint32_t>(kBand + 2 * s + 2, w + 1);
+  // At scale 1 the boxes come from the pixels (haar_row_scale_one()): no table,
+  // unless the caller keeps it.
+  std::optional<RowRing<std::uint32_t>> table;
+  if (full_table) {
+    table.emplace(*full_table);
+  } else if (s > 1) {
+    table.emplace(kBand + 2 * s + 2, w + 1);
+  }
   // Loops read a column past the last one they write.
   const int columns_end = row_end(w), padded = columns_end + 1;
   RowRing<float> gx(kBand + 2, padded), gy(kBand + 2, padded), magnitude(kBand + 2, padded);
   const auto gradient_row = [&](int y) { return GradientRow{gx.row(y), gy.row(y), magnitude.row(y)}; };
-  const bool from_table = s > 1 || full_table;
   // Comparing floats against it is comparing against min_gradient.
   const float threshold = smallest_float_not_below(params.min_gradient);
   // The thinned rows: row y is listed once row y + 3 is thinned.
@@ -374,13 +380,13 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
                    agree_count.row(y - 1));
     if (y >= 3) reach_keep_and_list(y - 2);
   };
-  std::fill(table.row(0), table.row(0) + w + 1, 0u);
+  if (table) std::fill(table->row(0), table->row(0) + w + 1, 0u);
   int table_rows = 1;  // rows 0 .. table_rows - 1 computed
   Stopwatch stage;
   for (int first = 0; first < h; first += kBand) {
     const int end = std::min(first + kBand, h);
-    for (; from_table && table_rows <= std::min(end + s, h); ++table_rows) {
-      integral_sum_row(image.row(table_rows - 1), table.row(table_rows - 1), table.row(table_rows), w);
+    for (; table && table_rows <= std::min(end + s, h); ++table_rows) {
+      integral_sum_row(image.row(table_rows - 1), table->row(table_rows - 1), table->row(table_rows), w);
     }
     timing.integral += stage.lap_ms();
     for (int y = first; y < end; ++y) {
@@ -391,8 +397,8 @@ RidgeMap find_ridges(ImageView<const Gray8> image, const LineParams& params, Lin
       }
       clear_columns(g, 0, s);
       clear_columns(g, w - s, w);
-      if (from_table) {
-        haar_row(table.row(y - s), table.row(y), table.row(y + 1), table.row(y + s + 1), s, w, g);
+      if (table) {
+        haar_row(table->row(y - s), table->row(y), table->row(y + 1), table->row(y + s + 1), s, w, g);
       } else {
         haar_row_scale_one(image.row(y - 1), image.row(y), image.row(y + 1), w, g);
       }
